@@ -1,0 +1,35 @@
+"""Shared pytest fixtures.
+
+Tests that start ROS 2 processes use :func:`ros_env`: discovery is confined to
+localhost and each test session gets its own DDS domain, so parallel sessions
+on one machine never see each other's topics.
+"""
+import os
+import pathlib
+import sys
+
+import pytest
+
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIG_DIR = REPO_ROOT / "config"
+BAGS_DIR = REPO_ROOT / "bags"
+
+_SESSION_DOMAIN_ID = str(1 + (os.getpid() % 200))
+
+
+@pytest.fixture(scope="session")
+def ros_env():
+    """Environment for child processes that speak DDS (LOCALHOST, unique domain id)."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = _SESSION_DOMAIN_ID
+    env["PYTHONUNBUFFERED"] = "1"
+    env["PYTHONPATH"] = str(REPO_ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ["ROS_DOMAIN_ID"] = _SESSION_DOMAIN_ID
+    return env
+
+
+@pytest.fixture(scope="session")
+def python_exe():
+    return sys.executable
