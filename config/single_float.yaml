@@ -15,7 +15,7 @@ floats:
     arm_angle_deg: -45.0     # theta_0 = -pi/4; hinge at (-9.8995, +9.8995)
     mass_kg: auto            # rho * (2/3) pi R^3 = 57 962 kg (weight = still-water buoyancy)
     pitch_inertia_kg_m2: auto   # 0.4 m R^2 about the float centre
-    pto_damping_n_m_s: 3.52e6   # B_PTO (paper)
+    pto_damping_n_m_s: 3.52e+6  # B_PTO (paper)
 radiation:
   method: convolution        # convolution | state_space
   kernel_duration_s: 30.0    # truncation of K(t)

@@ -14,7 +14,7 @@ floats:
     arm_angle_deg: -135.0    # hinge at (-7.1005, +9.8995)
     mass_kg: auto
     pitch_inertia_kg_m2: auto
-    pto_damping_n_m_s: 3.52e6
+    pto_damping_n_m_s: 3.52e+6
   - name: float_2            # down-wave, acute arm
     radius_m: 3.0
     centre_m: [17.0, 0.0]
@@ -22,7 +22,7 @@ floats:
     arm_angle_deg: -45.0     # hinge at (+7.1005, +9.8995)
     mass_kg: auto
     pitch_inertia_kg_m2: auto
-    pto_damping_n_m_s: 3.52e6
+    pto_damping_n_m_s: 3.52e+6
 radiation:
   method: convolution
   kernel_duration_s: 30.0
