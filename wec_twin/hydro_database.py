@@ -140,3 +140,215 @@ class HydroDatabase:
         if n < 2 or np.any(np.diff(self.omega_rad_s) <= 0) or self.omega_rad_s[0] <= 0:
             raise HydroDatabaseError(f"{self.source}: 'omega' must be >= 2 strictly increasing positive values")
         return self
+
+
+# ---------------------------------------------------------------------------
+# The project's own NetCDF format
+# ---------------------------------------------------------------------------
+#: Version of the on-disk layout written by :func:`save_netcdf`.
+NETCDF_FORMAT_VERSION = 1
+NETCDF_CONVENTION = (
+    "wec_twin hydro database: SI units; complex amplitudes e^{+i omega t} split on the "
+    "'complex' axis (re, im); matrices [radiating_dof, influenced_dof]; excitation per m of "
+    "wave amplitude, phase relative to the incident crest at x = 0; DOFs <body>__Surge|Heave|Pitch "
+    "about each body's centre, Pitch about +y")
+
+_REQUIRED_VARIABLES = ("added_mass", "radiation_damping", "added_mass_inf", "froude_krylov",
+                       "diffraction", "hydrostatic_stiffness", "body_centre", "body_radius")
+_RESERVED_ATTRS = ("rho", "g", "water_depth", "convention", "format_version", "source",
+                   "wec_twin_hydro_database")
+
+
+def _split_complex(arr: np.ndarray) -> np.ndarray:
+    return np.stack([np.real(arr), np.imag(arr)], axis=-1).astype(np.float64)
+
+
+def _attr_value(value):
+    """A value h5netcdf can store as an attribute (str, number, or 1-D numeric array)."""
+    if isinstance(value, (bool, np.bool_)):
+        return int(value)
+    if isinstance(value, (int, float, str, np.integer, np.floating)):
+        return value
+    arr = np.asarray(value)
+    if arr.dtype.kind in "iuf" and arr.ndim == 1:
+        return arr
+    return str(value)
+
+
+def to_xarray(db: HydroDatabase):
+    """The database as an :class:`xarray.Dataset` in the layout of :func:`save_netcdf`."""
+    import xarray as xr
+
+    dofs = db.dof_names
+    mat = ("radiating_dof", "influenced_dof")
+    exc = ("omega", "wave_direction", "influenced_dof", "complex")
+    data_vars = {
+        "added_mass": (("omega",) + mat, np.asarray(db.added_mass, dtype=np.float64),
+                       {"units": "kg, kg m, kg m^2", "long_name": "added mass A(omega)"}),
+        "radiation_damping": (("omega",) + mat, np.asarray(db.radiation_damping, dtype=np.float64),
+                              {"units": "kg/s, kg m/s, kg m^2/s", "long_name": "radiation damping B(omega)"}),
+        "added_mass_inf": (mat, np.asarray(db.added_mass_inf, dtype=np.float64),
+                           {"long_name": "infinite-frequency added mass"}),
+        "froude_krylov": (exc, _split_complex(db.froude_krylov),
+                          {"units": "N/m, N m/m", "long_name": "Froude-Krylov excitation per m amplitude"}),
+        "diffraction": (exc, _split_complex(db.diffraction),
+                        {"units": "N/m, N m/m", "long_name": "diffraction excitation per m amplitude"}),
+        "hydrostatic_stiffness": (mat, np.asarray(db.hydrostatic_stiffness, dtype=np.float64),
+                                  {"units": "N/m, N, N m/rad"}),
+        "body_centre": (("body", "xyz"), np.asarray(db.body_centre_m, dtype=np.float64), {"units": "m"}),
+        "body_radius": (("body",), np.asarray(db.body_radius_m, dtype=np.float64), {"units": "m"}),
+    }
+    if db.added_mass_zero is not None:
+        data_vars["added_mass_zero"] = (mat, np.asarray(db.added_mass_zero, dtype=np.float64),
+                                        {"long_name": "zero-frequency added mass"})
+    coords = {
+        "omega": ("omega", np.asarray(db.omega_rad_s, dtype=np.float64), {"units": "rad/s"}),
+        "wave_direction": ("wave_direction", np.asarray(db.wave_direction_rad, dtype=np.float64),
+                           {"units": "rad"}),
+        "radiating_dof": ("radiating_dof", np.array(dofs, dtype=object)),
+        "influenced_dof": ("influenced_dof", np.array(dofs, dtype=object)),
+        "body": ("body", np.array(list(db.body_names), dtype=object)),
+        "xyz": ("xyz", np.array(["x", "y", "z"], dtype=object)),
+        "complex": ("complex", np.array(["re", "im"], dtype=object)),
+    }
+    attrs = {k: _attr_value(v) for k, v in (db.attrs or {}).items() if k not in _RESERVED_ATTRS}
+    attrs.update({
+        "wec_twin_hydro_database": NETCDF_FORMAT_VERSION,
+        "format_version": NETCDF_FORMAT_VERSION,
+        "convention": NETCDF_CONVENTION,
+        "rho": float(db.rho_kg_m3),
+        "g": float(db.g_m_s2),
+        "water_depth": float(db.water_depth_m),
+        "source": str(db.source),
+    })
+    return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
+
+
+def save_netcdf(db: HydroDatabase, path) -> None:
+    """Write ``db`` to ``path`` (NetCDF-4/HDF5 via h5netcdf, float64, zlib-compressed)."""
+    import pathlib
+
+    db.validate()
+    ds = to_xarray(db)
+    encoding = {name: {"zlib": True, "complevel": 4}
+                for name in ds.data_vars if ds[name].ndim >= 1}
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)
+
+
+def _strings(values) -> list:
+    return [v.decode() if isinstance(v, bytes) else str(v) for v in np.asarray(values).tolist()]
+
+
+def from_xarray(ds, source: str = "<dataset>") -> HydroDatabase:
+    """Build a :class:`HydroDatabase` from a Dataset in the :func:`save_netcdf` layout."""
+    missing = [v for v in _REQUIRED_VARIABLES if v not in ds.variables]
+    missing += [c for c in ("omega", "wave_direction", "radiating_dof", "influenced_dof", "body", "complex")
+                if c not in ds.coords]
+    missing += [a for a in ("rho", "g", "water_depth") if a not in ds.attrs]
+    if missing:
+        raise HydroDatabaseError(
+            f"{source}: not a complete wec_twin hydrodynamic database, missing "
+            + ", ".join(repr(m) for m in missing)
+            + (" (the infinite-frequency added mass is required: radiation kernels need A_inf)"
+               if "added_mass_inf" in missing else ""))
+    body_names = _strings(ds["body"].values)
+    expected = [f"{b}__{s}" for b in body_names for s in DOF_SUFFIXES]
+    for axis in ("radiating_dof", "influenced_dof"):
+        got = _strings(ds[axis].values)
+        if got != expected:
+            raise HydroDatabaseError(f"{source}: '{axis}' is {got}, expected {expected} "
+                                     f"(3 planar DOFs per body, in body order)")
+    if _strings(ds["complex"].values) != ["re", "im"]:
+        raise HydroDatabaseError(f"{source}: 'complex' axis must be ['re', 'im']")
+    mat = ("radiating_dof", "influenced_dof")
+    exc = ("omega", "wave_direction", "influenced_dof", "complex")
+
+    def real(name, dims):
+        try:
+            return np.asarray(ds[name].transpose(*dims).values, dtype=np.float64)
+        except ValueError as err:
+            raise HydroDatabaseError(f"{source}: variable '{name}' has dims {ds[name].dims}, "
+                                     f"expected {dims}: {err}") from None
+
+    def cplx(name):
+        arr = real(name, exc)
+        return arr[..., 0] + 1j * arr[..., 1]
+
+    attrs = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+             for k, v in ds.attrs.items() if k not in _RESERVED_ATTRS}
+    attrs["original_source"] = str(ds.attrs.get("source", ""))
+    db = HydroDatabase(
+        body_names=body_names,
+        omega_rad_s=np.asarray(ds["omega"].values, dtype=np.float64),
+        added_mass=real("added_mass", ("omega",) + mat),
+        radiation_damping=real("radiation_damping", ("omega",) + mat),
+        added_mass_inf=real("added_mass_inf", mat),
+        froude_krylov=cplx("froude_krylov"),
+        diffraction=cplx("diffraction"),
+        wave_direction_rad=np.asarray(ds["wave_direction"].values, dtype=np.float64),
+        hydrostatic_stiffness=real("hydrostatic_stiffness", mat),
+        body_centre_m=real("body_centre", ("body", "xyz")),
+        body_radius_m=np.asarray(ds["body_radius"].values, dtype=np.float64),
+        rho_kg_m3=float(ds.attrs["rho"]),
+        g_m_s2=float(ds.attrs["g"]),
+        water_depth_m=float(ds.attrs["water_depth"]),
+        added_mass_zero=real("added_mass_zero", mat) if "added_mass_zero" in ds.variables else None,
+        source=source,
+        attrs=attrs,
+    )
+    return db.validate()
+
+
+def load_netcdf(path) -> HydroDatabase:
+    """Read a database written by :func:`save_netcdf`; raise HydroDatabaseError naming the file.
+
+    Truncated or corrupt files, files of another layout and files missing a
+    required variable (e.g. ``added_mass_inf``) are refused with a message that
+    names the file and what is wrong.
+    """
+    import pathlib
+
+    import xarray as xr
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise HydroDatabaseError(f"{path}: hydrodynamic database file not found")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except HydroDatabaseError:
+        raise
+    except Exception as err:  # h5py/h5netcdf raise OSError, ValueError, KeyError... on damaged files
+        raise HydroDatabaseError(
+            f"{path}: cannot read hydrodynamic database (truncated or corrupt NetCDF/HDF5 file?): "
+            f"{type(err).__name__}: {err}") from None
+    return from_xarray(ds, source=str(path))
+
+
+def load_database(path) -> HydroDatabase:
+    """Load a database by file type: the project's NetCDF, or a Capytaine NetCDF dataset.
+
+    ``.nc`` files written by :func:`save_netcdf` are recognised by their
+    ``wec_twin_hydro_database`` attribute; other NetCDF files are read as
+    Capytaine datasets (see :func:`wec_twin.capytaine_io.load_capytaine`).
+    """
+    import pathlib
+
+    import xarray as xr
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise HydroDatabaseError(f"{path}: hydrodynamic database file not found")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ours = "wec_twin_hydro_database" in ds.attrs
+    except Exception as err:
+        raise HydroDatabaseError(
+            f"{path}: cannot read hydrodynamic database (truncated or corrupt NetCDF/HDF5 file?): "
+            f"{type(err).__name__}: {err}") from None
+    if ours:
+        return load_netcdf(path)
+    from wec_twin.capytaine_io import load_capytaine
+    return load_capytaine(path)
