@@ -548,6 +548,11 @@ def _num(cfg, key, default=None, *, positive=False, nonneg=False, integer=False)
     v = cfg.get(key, default)
     if v is None:
         raise WaveConfigError(f"wave.{key}: required for wave type {cfg.get('type', 'regular')!r}")
+    if isinstance(v, str):  # YAML 1.1 reads 3.5e6 (no dot) as a string
+        try:
+            v = float(v)
+        except ValueError:
+            raise WaveConfigError(f"wave.{key}: expected a number, got {v!r}") from None
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
         raise WaveConfigError(f"wave.{key}: expected a number, got {v!r}")
     if integer:

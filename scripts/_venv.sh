@@ -1,0 +1,26 @@
+# Sourced by run_twin.sh and test.sh: create/refresh the repo's .venv and install wec_twin into it.
+# Usage: . scripts/_venv.sh REQUIREMENTS_FILE
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${WEC_TWIN_VENV:-$REPO/.venv}"
+REQ="$REPO/$1"
+PY="${PYTHON:-python3}"
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "[wec_twin] creating virtual environment $VENV" >&2
+  "$PY" -m venv "$VENV"
+  "$VENV/bin/python" -m pip install -q --upgrade pip setuptools wheel
+fi
+# Reinstall only when the requirements (or the package metadata) changed.
+STAMP="$VENV/.wec_twin_$(basename "$REQ").sha"
+SUM="$(cat "$REQ" "$REPO/requirements.txt" "$REPO/setup.py" "$REPO/setup.cfg" | sha256sum | cut -d' ' -f1)"
+if [ ! -f "$STAMP" ] || [ "$(cat "$STAMP")" != "$SUM" ]; then
+  echo "[wec_twin] installing $(basename "$REQ") into $VENV (quiet; first time takes a few minutes)" >&2
+  "$VENV/bin/python" -m pip install -q -r "$REQ"
+  "$VENV/bin/python" -m pip install -q --no-deps -e "$REPO"
+  echo "$SUM" > "$STAMP"
+fi
+export PATH="$VENV/bin:$PATH"
+# DDS discovery stays on this machine; a fixed domain keeps runs apart from other ROS users.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+cd "$REPO"

@@ -1,0 +1,256 @@
+"""The main job: run the twin on a configuration (default: single float) and summarise the bag.
+
+    python -m wec_twin.run_default [--config FILE] [--duration 60] [--rate 5] [--output-dir bags_out]
+
+Starts three separate ROS 2 processes, as ``ros2 launch wec_twin twin.launch.py`` would:
+
+* ``logger``      (wec_twin.nodes.logger_node, parameter ``output_dir``)
+* ``simulator``   (wec_twin.nodes.simulator_node, parameters ``config``, ``real_time_factor``)
+* ``wave_source`` (wec_twin.nodes.wave_source_node, ``duration_s`` of wave time at ``real_time_factor``;
+  it holds t = 0 until the simulator and logger subscribed, then exits when done)
+
+When the wave source has finished (plus ``--settle`` seconds of wall time) the
+simulator and then the logger get SIGINT (SIGKILL after ``--stop-timeout``).
+If any process dies early the run fails with its exit code and the tail of its
+log. Finally the bag is read back with the independent ``rosbags`` library and
+a summary is printed: bag path, message count per topic, max |theta - theta0|
+per hinge and max hinge force magnitude. Process logs go to
+``<run dir>/logs/<name>.log``. Exit code 0 on success, 1 on failure, 2 on bad arguments.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from wec_twin import resources
+
+NODE_MODULES = {
+    "logger": "wec_twin.nodes.logger_node",
+    "simulator": "wec_twin.nodes.simulator_node",
+    "wave_source": "wec_twin.nodes.wave_source_node",
+}
+
+
+class RunError(RuntimeError):
+    """The run failed; the message says which process and why."""
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+class Child:
+    """A node in its own process (own session, so a terminal Ctrl-C reaches us first)."""
+
+    def __init__(self, name: str, module: str, params: dict, log_dir: pathlib.Path, env: dict):
+        self.name = name
+        self.log_path = log_dir / f"{name}.log"
+        launcher = f"import sys; from {module} import main; sys.exit(main())"
+        args = [sys.executable, "-c", launcher, "--ros-args", "-r", f"__node:={name}"]
+        for k, v in params.items():
+            args += ["-p", f"{k}:={v}"]
+        self.cmd = args
+        self._log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     env=env, start_new_session=True)
+
+    def poll(self):
+        return self.proc.poll()
+
+    def tail(self, n: int = 15) -> str:
+        self._log.flush()
+        try:
+            lines = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + ln for ln in lines[-n:])
+
+    def stop(self, timeout_s: float) -> int:
+        """SIGINT, wait, then SIGKILL. Returns the exit code (negative = killed by signal)."""
+        if self.proc.poll() is None:
+            try:
+                self.proc.send_signal(signal.SIGINT)
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                print(f"run_default: {self.name} did not stop within {timeout_s:g} s of SIGINT; SIGKILL",
+                      file=sys.stderr)
+                self.proc.kill()
+                self.proc.wait()
+        self._log.close()
+        return self.proc.returncode
+
+
+def arm_angles_rad(config_path: pathlib.Path) -> list:
+    """theta0 of every float, from the configuration (arm_angle_deg)."""
+    cfg = yaml.safe_load(config_path.read_text()) or {}
+    return [math.radians(float(f["arm_angle_deg"])) for f in cfg.get("floats", []) if "arm_angle_deg" in f]
+
+
+def find_bag(output_dir: pathlib.Path) -> pathlib.Path:
+    """The rosbag2 directory the logger wrote (output_dir itself, or its newest sub-directory)."""
+    if (output_dir / "metadata.yaml").is_file():
+        return output_dir
+    bags = [p.parent for p in output_dir.glob("*/metadata.yaml")]
+    if not bags:
+        raise RunError(f"no bag (directory with metadata.yaml) found in {output_dir}")
+    return max(bags, key=lambda p: p.stat().st_mtime)
+
+
+def summarise_bag(bag: pathlib.Path, theta0_rad=None) -> dict:
+    """Counts per topic, max |theta - theta0| per hinge, max |force| per hinge, read with rosbags."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    counts, dtheta, fmax = {}, {}, {}
+    theta0 = list(theta0_rad or [])
+    t_min, t_max = math.inf, -math.inf
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn in reader.connections:
+            counts.setdefault(conn.topic, 0)
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            topic = conn.topic.lstrip("/")
+            if topic == "joint_states":
+                msg = reader.deserialize(raw, conn.msgtype)
+                for i, (name, pos) in enumerate(zip(msg.name, msg.position)):
+                    ref = theta0[i] if i < len(theta0) else None
+                    if ref is None:  # no configured theta0: use the first recorded angle
+                        ref = dtheta.setdefault(("ref", name), pos)
+                    dtheta[name] = max(dtheta.get(name, 0.0), abs(pos - ref))
+                st = msg.header.stamp
+                t = st.sec + 1e-9 * st.nanosec
+                t_min, t_max = min(t_min, t), max(t_max, t)
+            elif topic.startswith("hinge_") and topic.endswith("/wrench"):
+                msg = reader.deserialize(raw, conn.msgtype)
+                f = msg.wrench.force
+                hinge = topic.split("/")[0]
+                fmax[hinge] = max(fmax.get(hinge, 0.0), math.sqrt(f.x ** 2 + f.y ** 2 + f.z ** 2))
+    dtheta = {k: v for k, v in dtheta.items() if not isinstance(k, tuple)}
+    return {"bag": str(bag), "counts": counts, "max_dtheta_rad": dtheta, "max_force_n": fmax,
+            "sim_time_span_s": (t_min, t_max) if t_max >= t_min else None}
+
+
+def print_summary(s: dict, out=sys.stdout) -> None:
+    p = lambda *a: print(*a, file=out)  # noqa: E731
+    p(f"bag: {s['bag']}")
+    p("messages per topic:")
+    for topic in sorted(s["counts"]):
+        p(f"  {topic:<28s} {s['counts'][topic]:>8d}")
+    if s.get("sim_time_span_s"):
+        a, b = s["sim_time_span_s"]
+        p(f"joint_states stamps: {a:.3f} .. {b:.3f} s (simulation time)")
+    for name in sorted(s["max_dtheta_rad"]):
+        v = s["max_dtheta_rad"][name]
+        p(f"  {name}: max |theta - theta0| = {v:.4f} rad ({math.degrees(v):.2f} deg)")
+    for hinge in sorted(s["max_force_n"]):
+        p(f"  {hinge}: max |hinge force| = {s['max_force_n'][hinge] / 1e3:.1f} kN")
+
+
+def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output_root: pathlib.Path,
+        rate_hz: float = 50.0, settle_s: float = 2.0, stop_timeout_s: float = 10.0,
+        startup_timeout_s: float = 30.0, modules=None) -> dict:
+    modules = dict(NODE_MODULES, **(modules or {}))
+    stamp = time.strftime("%Y%m%d_%H%M%S")
+    run_dir = output_root / f"run_{stamp}_{os.getpid()}"
+    log_dir = run_dir / "logs"
+    bag_dir = run_dir / "bag"
+    log_dir.mkdir(parents=True, exist_ok=False)
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["PYTHONUNBUFFERED"] = "1"
+    print(f"run_default: config {config}, {duration_s:g} s of wave time at {real_time_factor:g}x real time, "
+          f"ROS_DOMAIN_ID={env.get('ROS_DOMAIN_ID', '0')}, logs in {log_dir}", flush=True)
+
+    children: list = []
+    try:
+        children.append(Child("logger", modules["logger"], {"output_dir": str(bag_dir)}, log_dir, env))
+        children.append(Child("simulator", modules["simulator"],
+                              {"config": str(config), "real_time_factor": _fmt(real_time_factor)}, log_dir, env))
+        wave = Child("wave_source", modules["wave_source"],
+                     {"config": str(config), "real_time_factor": _fmt(real_time_factor),
+                      "rate_hz": _fmt(rate_hz), "duration_s": _fmt(duration_s),
+                      "wait_for_subscribers": 2, "wait_timeout_s": _fmt(startup_timeout_s)}, log_dir, env)
+        children.append(wave)
+        t0 = time.monotonic()
+        deadline = t0 + startup_timeout_s + duration_s / max(real_time_factor, 1e-9) + 30.0
+        while wave.poll() is None:
+            for c in children[:-1]:
+                if c.poll() is not None:
+                    raise RunError(f"{c.name} exited early with code {c.poll()}; last log lines "
+                                   f"({c.log_path}):\n{c.tail()}")
+            if time.monotonic() > deadline:
+                raise RunError(f"wave_source did not finish within {deadline - t0:.0f} s; last log lines:\n"
+                               f"{wave.tail()}")
+            time.sleep(0.1)
+        if wave.poll() != 0:
+            raise RunError(f"wave_source failed with code {wave.poll()}; last log lines ({wave.log_path}):\n"
+                           f"{wave.tail()}")
+        print(f"run_default: wave input finished after {time.monotonic() - t0:.1f} s wall time", flush=True)
+        end = time.monotonic() + settle_s
+        while time.monotonic() < end:
+            for c in children[:-1]:
+                if c.poll() is not None:
+                    raise RunError(f"{c.name} exited early with code {c.poll()}; last log lines "
+                                   f"({c.log_path}):\n{c.tail()}")
+            time.sleep(0.1)
+        # stop the producer first, then the recorder, so the recorder sees the last messages
+        for c in (children[1], children[0]):
+            code = c.stop(stop_timeout_s)
+            if code not in (0, -signal.SIGINT, 130):
+                raise RunError(f"{c.name} exited with code {code} on SIGINT; last log lines ({c.log_path}):\n"
+                               f"{c.tail()}")
+        wave.stop(1.0)
+    finally:
+        for c in reversed(children):
+            if c.proc.poll() is None:
+                c.stop(stop_timeout_s)
+    bag = find_bag(bag_dir if bag_dir.exists() else run_dir)
+    try:
+        summary = summarise_bag(bag, arm_angles_rad(config))
+    except Exception as exc:  # a bag the independent reader refuses is a failed run
+        raise RunError(f"cannot read the bag {bag} with rosbags: {exc}") from None
+    summary["run_dir"] = str(run_dir)
+    return summary
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m wec_twin.run_default", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default=None, help="wec_twin YAML configuration (default: shipped single_float.yaml)")
+    ap.add_argument("--duration", type=float, default=60.0, help="wave time to run (s), default 60")
+    ap.add_argument("--rate", type=float, default=5.0,
+                    help="real-time factor of wave source and simulator (default 5: 60 s in ~12 s)")
+    ap.add_argument("--wave-rate-hz", type=float, default=50.0, help="wave_source sample rate (Hz)")
+    ap.add_argument("--output-dir", default="bags_out", help="runs are written to OUTPUT_DIR/run_<time>/")
+    ap.add_argument("--settle", type=float, default=2.0, help="wall seconds to keep running after the wave ends")
+    args = ap.parse_args(argv)
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        ap.error(f"--duration must be > 0, got {args.duration}")
+    if not (0 < args.rate <= 1000):
+        ap.error(f"--rate must be in (0, 1000], got {args.rate}")
+    config = resources.resolve_user_path(args.config) if args.config else resources.default_config_path()
+    if not config.is_file():
+        ap.error(f"--config: file not found: {config}")
+    try:
+        summary = run(config, args.duration, args.rate, resources.resolve_user_path(args.output_dir),
+                      rate_hz=args.wave_rate_hz, settle_s=args.settle)
+    except RunError as exc:
+        print(f"run_default: FAILED: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("run_default: interrupted", file=sys.stderr)
+        return 130
+    print("run_default: done")
+    print_summary(summary)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
