@@ -1,0 +1,150 @@
+"""Wave excitation force: linear Froude-Krylov + diffraction (paper Eqs. 2-3).
+
+Two ways to drive the model, both in the BEM DOFs of :mod:`wec_twin.hydro_database`
+(per metre of wave amplitude, ``e^{+i omega t}``, phase referenced to x = 0):
+
+* :class:`DirectExcitation`: from the components of a linear wave
+  (regular or irregular sea), ``F(t) = ramp(t) Re sum_j a_j X(omega_j) e^{i omega_j t}``.
+* :class:`ElevationExcitation`: from an arbitrary elevation record at a
+  reference gauge, through the excitation impulse response
+  ``K_e(tau) = (1/pi) int_0^inf Re[X(omega) e^{i omega tau}] d omega``::
+
+      F(t) = int_{-T}^{T} K_e(tau) eta(t - tau) dtau.
+
+  K_e is non-causal (the force at t depends on the elevation up to t + T), so
+  the model runs ``T = impulse_response_half_width_s`` behind the wave input.
+
+Excitation coefficients are interpolated in frequency after removing the
+travel phase ``exp(-i k x_b)`` of each body's position, which is restored
+afterwards; this keeps the interpolation accurate for floats far from x = 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .waves import wavenumber
+
+
+def _dof_positions_x(db) -> np.ndarray:
+    return np.repeat(np.asarray(db.body_centre_m)[:, 0], 3)
+
+
+def excitation_coefficients(db, omega_rad_s, direction_rad: float = 0.0) -> np.ndarray:
+    """X(omega) (n_omega, n_dof), N (or N m) per m amplitude, interpolated from the database.
+
+    Outside the database frequency range the coefficients are taken as zero
+    above omega_max and linearly to zero below omega_min.
+    """
+    omega = np.atleast_1d(np.asarray(omega_rad_s, float))
+    x = _dof_positions_x(db) * np.cos(direction_rad)
+    depth = db.water_depth_m
+    x_db = db.excitation_at_direction(direction_rad)
+    k_db = wavenumber(db.omega_rad_s, depth, db.g_m_s2)
+    reduced = x_db * np.exp(1j * np.outer(k_db, x))                 # remove travel phase
+    grid = np.concatenate([[0.0], db.omega_rad_s])
+    reduced = np.concatenate([np.zeros((1, reduced.shape[1])), reduced])
+    out = np.empty((len(omega), reduced.shape[1]), complex)
+    for d in range(reduced.shape[1]):
+        out[:, d] = (np.interp(omega, grid, reduced[:, d].real, right=0.0)
+                     + 1j * np.interp(omega, grid, reduced[:, d].imag, right=0.0))
+    k = wavenumber(np.maximum(omega, 1e-9), depth, db.g_m_s2)
+    return out * np.exp(-1j * np.outer(k, x))
+
+
+class DirectExcitation:
+    """Excitation from wave components: F(t) = ramp(t) Re[sum_j c_j exp(i omega_j t)].
+
+    ``omega_rad_s`` and ``amplitude_m`` (complex, e^{+i omega t}, referenced at
+    x = 0) describe the incident wave; ``ramp`` is a callable t -> [0, 1].
+    """
+
+    def __init__(self, db, omega_rad_s, amplitude_m, ramp=None, direction_rad: float = 0.0):
+        self.omega_rad_s = np.atleast_1d(np.asarray(omega_rad_s, float))
+        amp = np.atleast_1d(np.asarray(amplitude_m, complex))
+        self.coefficients = amp[:, None] * excitation_coefficients(db, self.omega_rad_s, direction_rad)
+        self.ramp = ramp
+        self._phasor = np.empty(len(self.omega_rad_s), complex)
+        self._force = np.empty(self.coefficients.shape[1])
+
+    def force(self, t_s: float) -> np.ndarray:
+        """Excitation force (n_dof,) at time t (internal buffer)."""
+        np.multiply(self.omega_rad_s, 1j * t_s, out=self._phasor)
+        np.exp(self._phasor, out=self._phasor)
+        self._force[:] = (self._phasor @ self.coefficients).real
+        if self.ramp is not None:
+            self._force *= self.ramp(t_s)
+        return self._force
+
+    def force_series(self, t_s) -> np.ndarray:
+        """Vectorised force for many times, (n_t, n_dof)."""
+        t = np.asarray(t_s, float)
+        f = (np.exp(1j * np.outer(t, self.omega_rad_s)) @ self.coefficients).real
+        if self.ramp is not None:
+            f *= np.array([self.ramp(ti) for ti in t])[:, None]
+        return f
+
+
+def excitation_impulse_response(db, tau_s, direction_rad: float = 0.0, gauge_x_m: float = 0.0):
+    """K_e(tau) (n_tau, n_dof) in N per m of elevation per s, for the elevation at ``gauge_x_m``."""
+    omega = np.concatenate([[0.0], db.omega_rad_s])
+    x = excitation_coefficients(db, omega[1:], direction_rad)
+    if gauge_x_m:
+        x = x * np.exp(1j * wavenumber(omega[1:], db.water_depth_m, db.g_m_s2) * gauge_x_m)[:, None]
+    x = np.concatenate([np.zeros((1, x.shape[1])), x])
+    weights = np.empty_like(omega)
+    d = np.diff(omega)
+    weights[0], weights[-1] = d[0] / 2, d[-1] / 2
+    weights[1:-1] = (d[:-1] + d[1:]) / 2
+    phase = np.exp(1j * np.outer(np.asarray(tau_s, float), omega)) * weights
+    return (phase @ x).real / np.pi
+
+
+class ElevationExcitation:
+    """Streaming excitation from an elevation record sampled on the simulation grid.
+
+    Feed one elevation sample per grid step with :meth:`push` (the newest
+    sample at grid index n); :meth:`force` then gives the force at grid index
+    ``n - n_half``, i.e. ``half_width_s`` behind the newest input. Elevation
+    before the first pushed sample is taken as calm water (0).
+    """
+
+    def __init__(self, db, dt_s: float, half_width_s: float, direction_rad: float = 0.0,
+                 gauge_x_m: float = 0.0):
+        self.dt_s = float(dt_s)
+        self.n_half = max(1, int(round(half_width_s / dt_s)))
+        self.latency_s = self.n_half * self.dt_s
+        m = np.arange(-self.n_half, self.n_half + 1)
+        self.tau_s = m * self.dt_s
+        weights = np.ones(len(m))
+        weights[0] = weights[-1] = 0.5
+        self.kernel = excitation_impulse_response(db, self.tau_s, direction_rad, gauge_x_m)   # [m, dof]
+        self._w_kernel = self.kernel * (weights * self.dt_s)[:, None]
+        n_win = len(m)
+        # window slot s (0 = oldest) holds eta at target index - n_half + s -> lag m = n_half - s
+        self._matrix = np.ascontiguousarray(self._w_kernel[::-1].T)      # [dof, slot]
+        self.n_window = n_win
+        self._buffer = np.zeros(2 * n_win)
+        self._pos = n_win - 1
+        self._force = np.empty(self._matrix.shape[0])
+
+    def reset(self) -> None:
+        self._buffer[:] = 0.0
+        self._pos = self.n_window - 1
+
+    def push(self, elevation_m: float) -> None:
+        self._pos += 1
+        if self._pos == self.n_window:
+            self._pos = 0
+        self._buffer[self._pos] = elevation_m
+        self._buffer[self._pos + self.n_window] = elevation_m
+
+    def force(self) -> np.ndarray:
+        """Force (n_dof,) at the grid time ``latency_s`` behind the newest sample (internal buffer)."""
+        window = self._buffer[self._pos + 1:self._pos + 1 + self.n_window]
+        np.dot(self._matrix, window, out=self._force)
+        return self._force
+
+    def frequency_response(self, omega_rad_s) -> np.ndarray:
+        """The discrete filter's X~(omega) (n_omega, n_dof): what a regular wave actually excites."""
+        omega = np.atleast_1d(np.asarray(omega_rad_s, float))
+        return np.exp(-1j * np.outer(omega, self.tau_s)) @ self._w_kernel

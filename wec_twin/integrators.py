@@ -1,0 +1,128 @@
+"""Time integration of the augmented formulation (paper Eqs. 18-22, 31).
+
+:class:`AugmentedNewmark` solves, at every evaluation, the augmented system
+
+    [ M    C_q^T ] [ qdd    ]   [ Q   ]
+    [ C_q  0     ] [ lambda ] = [ Q_c ]
+
+(by the Schur complement, since ``M`` is constant) and advances it with the
+two-loop procedure of Shabana & Hussein (2009):
+
+* **outer loop**: explicit Newmark-beta (beta = 0, gamma = 1/2) on the
+  coordinates, ``q+ = q + dt qd + dt^2/2 qdd``;
+* **inner loop**: Newton-Raphson on the position constraints ``C(q+) = 0``,
+  correcting the dependent coordinates with the independent ones (the arm
+  angles) held fixed (coordinate partitioning);
+* velocities: ``qd+ = qd + dt/2 (qdd + qdd+)`` with ``qdd+`` evaluated at a
+  predicted velocity, then projected on the velocity constraints
+  ``C_q qd = 0`` (Eq. 20 with C_t = 0); the final accelerations and
+  multipliers are evaluated at the final state, so outputs satisfy Eq. 22
+  exactly at every step.
+
+The solver takes a model (:class:`wec_twin.model.WecModel`) and works for
+any number of bodies and joints.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .multibody import coordinate_partition
+
+
+class ConvergenceError(RuntimeError):
+    """Newton-Raphson on the position constraints did not converge."""
+
+
+@dataclass
+class StepInfo:
+    newton_iterations: int
+    position_residual_m: float
+    velocity_residual_m_s: float
+
+
+class AugmentedNewmark:
+    """Two-loop Newmark-beta / Newton-Raphson integrator of the augmented formulation."""
+
+    def __init__(self, model, newton_tolerance_m: float = 1e-12, newton_max_iterations: int = 20):
+        self.model = model
+        self.mb = model.multibody
+        self.dt_s = model.dt_s
+        self.newton_tolerance_m = float(newton_tolerance_m)
+        self.newton_max_iterations = int(newton_max_iterations)
+        q0 = model.q_rest
+        jac = self.mb.jacobian(q0)
+        self.dependent, self.independent = coordinate_partition(jac, model.angle_indices)
+        self._minv = model.mass_matrix_inv
+        n, nc = model.n_coords, self.mb.n_constraints
+        self.q = q0.copy()
+        self.qd = np.zeros(n)
+        self.qdd = np.zeros(n)
+        self.lam = np.zeros(nc)
+        self.t_s = 0.0
+        self._q_force = np.zeros(n)
+        self._memory = np.zeros(n)
+
+    # ---- the augmented solve (Eq. 22) ---------------------------------------
+    def accelerations(self, q, qd, excitation_bem, memory_bem):
+        """(qdd, lambda) at state (q, qd) for the given excitation and memory forces."""
+        model = self.model
+        big_q = model.generalized_force(q, qd, excitation_bem, memory_bem, out=self._q_force)
+        jac = self.mb.jacobian(q)
+        minv_jt = self._minv @ jac.T                       # (n, nc)
+        schur = jac @ minv_jt                              # C_q M^-1 C_q^T
+        minv_q = self._minv @ big_q
+        rhs = jac @ minv_q - self.mb.gamma(q, qd)
+        lam = np.linalg.solve(schur, rhs)
+        qdd = minv_q - minv_jt @ lam
+        return qdd, lam
+
+    # ---- constraint satisfaction (inner loop) -----------------------------------
+    def solve_positions(self, q) -> int:
+        """Newton-Raphson on C(q) = 0 over the dependent coordinates (in place). Returns iterations."""
+        dep = self.dependent
+        for it in range(self.newton_max_iterations + 1):
+            c = self.mb.constraints(q)
+            if np.max(np.abs(c)) <= self.newton_tolerance_m:
+                return it
+            if it == self.newton_max_iterations:
+                break
+            jac = self.mb.jacobian(q)
+            q[dep] -= np.linalg.solve(jac[:, dep], c)
+        raise ConvergenceError(f"Newton-Raphson on the hinge constraints did not converge in "
+                               f"{self.newton_max_iterations} iterations (|C| = {np.max(np.abs(c)):.3e} m)")
+
+    def project_velocities(self, q, qd) -> None:
+        """Dependent velocities from C_q qd = 0 with the independent ones fixed (in place)."""
+        jac = self.mb.jacobian(q)
+        dep, ind = self.dependent, self.independent
+        qd[dep] = -np.linalg.solve(jac[:, dep], jac[:, ind] @ qd[ind])
+
+    # ---- stepping ------------------------------------------------------------------
+    def initialize(self, t_s, q, qd, excitation_bem, memory_bem=None) -> None:
+        """Set a consistent initial state (positions and velocities are projected)."""
+        self.t_s = float(t_s)
+        self.q = np.array(q, float)
+        self.qd = np.array(qd, float)
+        self.solve_positions(self.q)
+        self.project_velocities(self.q, self.qd)
+        mem = np.zeros(self.model.n_coords) if memory_bem is None else memory_bem
+        self.qdd, self.lam = self.accelerations(self.q, self.qd, excitation_bem, mem)
+
+    def step(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+        """Advance one step to t + dt with the excitation and memory history forces at t + dt."""
+        dt = self.dt_s
+        q_new = self.q + dt * self.qd + (0.5 * dt * dt) * self.qdd
+        iterations = self.solve_positions(q_new)
+        qd_pred = self.qd + dt * self.qdd
+        self.project_velocities(q_new, qd_pred)
+        qdd_pred, _ = self.accelerations(q_new, qd_pred, excitation_next_bem, memory_next_bem)
+        qd_new = self.qd + (0.5 * dt) * (self.qdd + qdd_pred)
+        self.project_velocities(q_new, qd_new)
+        self.qdd, self.lam = self.accelerations(q_new, qd_new, excitation_next_bem, memory_next_bem)
+        self.q, self.qd = q_new, qd_new
+        self.t_s += dt
+        jac = self.mb.jacobian(q_new)
+        return StepInfo(iterations, float(np.max(np.abs(self.mb.constraints(q_new)))),
+                        float(np.max(np.abs(jac @ qd_new))))

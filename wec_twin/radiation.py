@@ -1,0 +1,164 @@
+"""Radiation force: Cummins' equation (paper Eqs. 4-5) for all coupled DOFs.
+
+The radiation force on influenced DOF i is::
+
+    F_rad,i(t) = -sum_j A_inf[j, i] u''_j(t) - sum_j int_0^T K[j, i](tau) u'_j(t - tau) dtau
+
+with the retardation (memory) kernel ``K(t) = (2/pi) int_0^inf B(omega) cos(omega t) domega``
+(indexing [radiating j, influenced i], see :mod:`wec_twin.hydro_database`).
+The ``A_inf`` part lives in the mass matrix of the model; this module supplies
+the memory part. The convolution is discretised with the trapezoidal rule on
+the simulation grid (step ``dt``) and truncated at ``kernel_duration_s``:
+
+    F_mem(t_n) = -sum_{k=0}^{L} w_k K(k dt)^T u'_{n-k} dt,   w_0 = w_L = 1/2, else 1.
+
+The ``k = 0`` term acts on the current velocity (an instantaneous damping,
+:attr:`ConvolutionRadiation.instantaneous_damping`); the rest comes from a
+ring buffer of past velocities and is evaluated as one matrix-vector product
+over all lags and DOF pairs (:meth:`ConvolutionRadiation.history_force`).
+
+Because the time-domain model is this discrete sum, its exact frequency
+response (:meth:`ConvolutionRadiation.frequency_response`) is what the
+frequency-domain solution uses, so a time-domain run converges to it exactly;
+:func:`ogilvie_check` reports how far that response is from the BEM
+coefficients (truncation and frequency-range effects).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def retardation_kernel(omega_rad_s, radiation_damping, t_s) -> np.ndarray:
+    """K(t) = (2/pi) int B(omega) cos(omega t) d omega, (n_t, n_dof, n_dof).
+
+    Trapezoidal integration over the database frequencies with B(0) = 0
+    prepended (radiation damping vanishes at zero frequency).
+    """
+    omega = np.concatenate([[0.0], np.asarray(omega_rad_s, float)])
+    damping = np.concatenate([np.zeros((1,) + radiation_damping.shape[1:]), radiation_damping], axis=0)
+    weights = np.empty_like(omega)
+    d = np.diff(omega)
+    weights[0], weights[-1] = d[0] / 2, d[-1] / 2
+    weights[1:-1] = (d[:-1] + d[1:]) / 2
+    cos = np.cos(np.outer(np.asarray(t_s, float), omega)) * weights
+    return (2.0 / np.pi) * np.einsum("tw,wij->tij", cos, damping)
+
+
+class ConvolutionRadiation:
+    """Direct convolution of the memory kernels over a ring buffer of past velocities.
+
+    Works in the BEM DOF space (``n_dof`` = 3 per body). Only DOFs with a
+    non-negligible kernel take part in the products (``active_dofs``); e.g.
+    the pitch DOF of a hemisphere about its centre has no radiation.
+
+    Use: ``push(u_dot)`` after each completed step with the step's final
+    velocity; ``history_force()`` then returns the part of the memory force at
+    the next step due to stored velocities (N), and the total memory force at
+    the next step is ``history_force() - instantaneous_damping @ u_dot_next``.
+    """
+
+    def __init__(self, omega_rad_s, radiation_damping, dt_s: float, kernel_duration_s: float,
+                 activity_threshold: float = 1e-10):
+        self.dt_s = float(dt_s)
+        self.n_dof = radiation_damping.shape[1]
+        n_lags = max(2, int(round(kernel_duration_s / dt_s)))    # lags 1..n_lags
+        self.kernel_duration_s = n_lags * self.dt_s
+        t = self.dt_s * np.arange(n_lags + 1)
+        kernel = retardation_kernel(omega_rad_s, radiation_damping, t)     # [k, rad, infl]
+        self.t_s = t
+        self.kernel = kernel
+        weights = np.ones(n_lags + 1)
+        weights[0] = weights[-1] = 0.5
+        w_kernel = kernel * (weights * self.dt_s)[:, None, None]            # W_k [k, rad, infl]
+        self._w_kernel = w_kernel
+        scale = np.abs(kernel).max() if kernel.size else 0.0
+        mag = np.abs(kernel).max(axis=(0, 2)) + np.abs(kernel).max(axis=(0, 1))
+        self.active_dofs = np.flatnonzero(mag > activity_threshold * max(scale, 1e-300))
+        na = len(self.active_dofs)
+        ix = np.ix_(np.arange(n_lags + 1), self.active_dofs, self.active_dofs)
+        wa = w_kernel[ix]
+        # instantaneous part, oriented [infl, rad] so that F = -D0 @ u_dot
+        self.instantaneous_damping = np.zeros((self.n_dof, self.n_dof))
+        self.instantaneous_damping[np.ix_(self.active_dofs, self.active_dofs)] = wa[0].T
+        # history matrix: window slot s (0 = oldest) holds u_dot_{n-L+1+s} -> lag k = L - s
+        self.n_lags = n_lags
+        lag_of_slot = n_lags - np.arange(n_lags)
+        self._history_matrix = np.ascontiguousarray(
+            wa[lag_of_slot].transpose(2, 0, 1).reshape(na, n_lags * na))       # [infl, (slot, rad)]
+        self._buffer = np.zeros((2 * n_lags, na))
+        self._pos = n_lags - 1
+        self._active_velocity = np.zeros(na)
+        self._active_force = np.zeros(na)
+        self._force = np.zeros(self.n_dof)
+
+    def reset(self) -> None:
+        self._buffer[:] = 0.0
+        self._pos = self.n_lags - 1
+
+    def push(self, u_dot) -> None:
+        """Append the newest velocity (n_dof,) in the BEM DOFs (m/s, rad/s)."""
+        self._pos += 1
+        if self._pos == self.n_lags:
+            self._pos = 0
+        np.take(u_dot, self.active_dofs, out=self._active_velocity)
+        self._buffer[self._pos] = self._active_velocity
+        self._buffer[self._pos + self.n_lags] = self._active_velocity
+
+    def history_force(self) -> np.ndarray:
+        """-sum_{k>=1} W_k^T u_dot_{n+1-k} (n_dof,), N: memory force at the next step from stored velocities.
+
+        Returns an internal buffer (overwritten by the next call).
+        """
+        window = self._buffer[self._pos + 1:self._pos + 1 + self.n_lags].reshape(-1)
+        np.dot(self._history_matrix, window, out=self._active_force)
+        self._force[self.active_dofs] = -self._active_force
+        return self._force
+
+    def frequency_response(self, omega_rad_s) -> np.ndarray:
+        """Z(omega) (n_omega, n_dof, n_dof) [infl, rad] of the discrete memory force.
+
+        For u_dot = Re[V exp(i omega t)] sampled on the grid, the memory force is
+        ``Re[-Z V exp(i omega t)]``; equivalently ``B_eff = Re Z`` and
+        ``A_eff = A_inf + Im Z / omega``.
+        """
+        omega = np.atleast_1d(np.asarray(omega_rad_s, float))
+        phase = np.exp(-1j * np.outer(omega, self.t_s))                     # [w, k]
+        z = np.einsum("wk,kji->wij", phase, self._w_kernel)
+        return z
+
+
+@dataclass
+class OgilvieReport:
+    """Mismatch between BEM A(omega), B(omega) and the kernel's reconstruction."""
+
+    added_mass_max_abs_error: float      # kg (or kg m, kg m^2), over all DOF pairs and frequencies
+    added_mass_max_rel_error: float      # relative to max |A| over the diagonal
+    damping_max_rel_error: float         # relative to max |B| over the diagonal
+    omega_range_rad_s: tuple
+
+    def __str__(self) -> str:
+        return (f"Ogilvie check over {self.omega_range_rad_s[0]:.2f}-{self.omega_range_rad_s[1]:.2f} rad/s: "
+                f"added mass max rel. error {100 * self.added_mass_max_rel_error:.2f} %, "
+                f"damping max rel. error {100 * self.damping_max_rel_error:.2f} %")
+
+
+def ogilvie_check(radiation: ConvolutionRadiation, omega_rad_s, added_mass, radiation_damping,
+                  added_mass_inf, omega_max_rad_s: float | None = None) -> OgilvieReport:
+    """Compare A(omega) = A_inf - (1/omega) int K sin, B = int K cos (kernel) with the BEM values."""
+    omega = np.asarray(omega_rad_s, float)
+    sel = omega <= (omega_max_rad_s if omega_max_rad_s is not None else omega.max())
+    omega = omega[sel]
+    z = radiation.frequency_response(omega).transpose(0, 2, 1)           # -> [w, rad, infl]
+    a_k = added_mass_inf[None] + z.imag / omega[:, None, None]
+    b_k = z.real
+    a_ref, b_ref = added_mass[sel], radiation_damping[sel]
+    diag = np.arange(a_ref.shape[1])
+    a_scale = np.abs(a_ref[:, diag, diag]).max()
+    b_scale = np.abs(b_ref[:, diag, diag]).max()
+    a_err = np.abs(a_k - a_ref).max()
+    return OgilvieReport(added_mass_max_abs_error=float(a_err),
+                         added_mass_max_rel_error=float(a_err / a_scale),
+                         damping_max_rel_error=float(np.abs(b_k - b_ref).max() / b_scale),
+                         omega_range_rad_s=(float(omega.min()), float(omega.max())))
