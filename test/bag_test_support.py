@@ -66,7 +66,7 @@ while True:
         break
     for k, r in rates.items():
         while next_t[k] <= now:
-            pubs[k].publish(make(k, counts[k], now - t0))
+            pubs[k].publish(make(k, counts[k], time.time()))
             counts[k] += 1
             next_t[k] += 1.0 / r
     if stop_after is not None and now - t0 >= stop_after:
