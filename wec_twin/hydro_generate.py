@@ -45,22 +45,25 @@ from wec_twin.hydro_database import HydroDatabase, HydroDatabaseError
 LOG = logging.getLogger(__name__)
 
 #: Default panels along the quarter meridian of each hemisphere (3x around).
-DEFAULT_MESH_RESOLUTION = 10
+DEFAULT_MESH_RESOLUTION = 14
 #: Relative depth of the irregular-frequency lid below the free surface (in radii).
 LID_DEPTH_FRACTION = 0.01
 DOFS = ("Surge", "Heave", "Pitch")
 
 
-def default_omega_grid(omega_min_rad_s: float = 0.1, omega_max_rad_s: float = 5.0,
-                       n_omega: int = 99) -> np.ndarray:
-    """Uniform frequency grid (default 0.10 .. 5.00 rad/s, d omega = 0.05 rad/s).
+def default_omega_grid(omega_min_rad_s: float = 0.1, omega_max_rad_s: float = 4.0,
+                       n_omega: int = 79) -> np.ndarray:
+    """Uniform frequency grid (default 0.10 .. 4.00 rad/s, d omega = 0.05 rad/s).
 
     d omega = 0.05 rad/s makes the cosine transform of B(omega) periodic in
     2 pi / d omega = 126 s, far beyond the 30 s kernel truncation and the 20 s
     half-width of the excitation impulse response. The lower bound 0.1 rad/s is
     set by Capytaine's finite-depth Green function (k h > 0.1, i.e.
-    omega > 0.07 rad/s in 20 m); the upper bound 5 rad/s is where the damping
-    and excitation of R = 3 m floats have decayed to a few % of their peak.
+    omega > 0.07 rad/s in 20 m); the upper bound 4 rad/s is set by the mesh: at
+    the default resolution (14) a wavelength (3.9 m at 4 rad/s) still spans ~8
+    panels, and above it the coefficients stop converging. Heave damping and
+    excitation have decayed to ~10 % of their peaks there; surge damping is still
+    ~half its peak (see docs/hydro.md for the consequence on K(t)).
     """
     if not (0 < omega_min_rad_s < omega_max_rad_s) or n_omega < 2:
         raise ValueError("need 0 < omega_min < omega_max and n_omega >= 2")
