@@ -51,7 +51,6 @@ setup(
     maintainer_email="wec_twin@example.com",
     description="ROS 2 digital twin of a hinged heaving-point-absorber wave energy converter",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "simulator = wec_twin.nodes.simulator_node:main",

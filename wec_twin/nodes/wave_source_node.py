@@ -24,8 +24,9 @@ Parameters (all with ranges in their descriptors):
   stamp_offset_s (double, 0)  added to every stamp [0, 2e9]
   wait_for_subscribers (int, 0)  hold t = 0 until this many subscriptions have matched
   wait_timeout_s (double, 30) give up waiting after this long and start anyway (WARN); 0 = wait forever
-  wave_type, height_m, omega_rad_s, hs_m, tp_s, seed, record_file: overrides of the ``wave:`` keys
-                              (unset = value from the configuration)
+  wave_type, height_m, omega_rad_s, hs_m, tp_s, ramp_s, seed, record_file: overrides of the
+                              ``wave:`` keys (unset = value from the configuration; note that the
+                              configuration's ramp_s still applies when only wave_type is overridden)
 
 QoS: reliable / volatile, keep last 1000, so both reliable and best-effort
 subscribers match. SIGINT/SIGTERM end the node cleanly (exit 0). Bad parameters,
@@ -164,6 +165,7 @@ class WaveSourceNode(_Node):
                                    fdesc("override wave.omega_rad_s", 0.01, 20.0))
             self.declare_parameter("hs_m", Parameter.Type.DOUBLE, fdesc("override wave.hs_m", 0.001, 30.0))
             self.declare_parameter("tp_s", Parameter.Type.DOUBLE, fdesc("override wave.tp_s", 0.3, 60.0))
+            self.declare_parameter("ramp_s", Parameter.Type.DOUBLE, fdesc("override wave.ramp_s", 0.0, 3600.0))
             self.declare_parameter("seed", Parameter.Type.INTEGER, idesc("override wave.seed", 0, 2**31 - 1))
             self.declare_parameter("record_file", "", sdesc("override wave.record_file (CSV time_s, elevation_m)"))
         except ParameterException as exc:  # out of range, wrong type
@@ -177,7 +179,7 @@ class WaveSourceNode(_Node):
                 return None
 
         overrides = {}
-        for name in ("height_m", "omega_rad_s", "hs_m", "tp_s", "seed"):
+        for name in ("height_m", "omega_rad_s", "hs_m", "tp_s", "ramp_s", "seed"):
             v = p(name)
             if v is not None:
                 overrides[name] = v
