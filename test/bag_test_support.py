@@ -130,3 +130,33 @@ def kill_all(*procs):
     for p in procs:
         if p is not None and p.poll() is None:
             stop(p, signal.SIGINT, 5.0)
+
+
+DIAG_LISTENER_SOURCE = r'''
+"""Print every /diagnostics status named 'wec_twin logger' as one JSON line."""
+import json, sys, time
+import rclpy
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+rclpy.init()
+node = Node("bag_test_diag_listener")
+def cb(msg):
+    for st in msg.status:
+        if st.name == "wec_twin logger":
+            print(json.dumps({"level": int.from_bytes(st.level, "little") if isinstance(st.level, bytes) else int(st.level),
+                              "message": st.message,
+                              "values": {kv.key: kv.value for kv in st.values}}), flush=True)
+node.create_subscription(DiagnosticArray, "/diagnostics", cb, 100)
+t0 = time.monotonic()
+while time.monotonic() - t0 < float(sys.argv[1]):
+    rclpy.spin_once(node, timeout_sec=0.1)
+node.destroy_node()
+rclpy.shutdown()
+'''
+
+
+def start_diag_listener(tmp_path, env, python, duration_s):
+    script = tmp_path / "bag_test_diag_listener.py"
+    script.write_text(DIAG_LISTENER_SOURCE)
+    return subprocess.Popen([python, str(script), str(duration_s)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
