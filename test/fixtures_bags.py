@@ -76,16 +76,24 @@ def write_synthetic_bag(
     config_in_metadata: bool = True,
     config_topic: bool = True,
     log_offset_s: float = 1_700_000_000.0,
+    wave_overrides: dict | None = None,
+    n_joint_names: int | None = None,
 ) -> SyntheticBag:
     """Write a synthetic wec_twin bag at ``path`` (a directory that must not exist).
 
     The log (receive) times are wall-clock like (``log_offset_s`` + sim time,
     plus a few microseconds per message); header stamps are simulation times
-    from 0, as the simulator publishes them.
+    from 0, as the simulator publishes them. ``wave_overrides`` replaces keys of
+    the configuration's ``wave:`` section (the stored YAML is then re-dumped);
+    ``n_joint_names`` (default N) writes that many ``hinge_i`` names per
+    JointState, to make bags that do not match their configuration.
     """
     path = pathlib.Path(path)
     cfg_text = (CONFIG_DIR / config_name).read_text()
     cfg = yaml.safe_load(cfg_text)
+    if wave_overrides:
+        cfg["wave"].update(wave_overrides)
+        cfg_text = yaml.safe_dump(cfg, sort_keys=False)
     env = cfg["environment"]
     wave = cfg["wave"]
     rho, g, depth = env["rho_kg_m3"], env["g_m_s2"], env["water_depth_m"]
@@ -98,9 +106,13 @@ def write_synthetic_bag(
     n = len(floats)
 
     def ramp_of(t):
+        if ramp <= 0:
+            return np.ones_like(t)
         return np.where(t < ramp, 0.5 * (1.0 - np.cos(np.pi * np.clip(t, 0, ramp) / ramp)), 1.0)
 
     def dramp_of(t):
+        if ramp <= 0:
+            return np.zeros_like(t)
         return np.where(t < ramp, 0.5 * np.pi / ramp * np.sin(np.pi * np.clip(t, 0, ramp) / ramp), 0.0)
 
     t = np.arange(int(round(duration_s * rate_hz)) + 1) / rate_hz
@@ -130,7 +142,8 @@ def write_synthetic_bag(
     eta = a * ramp_of(tw) * np.cos(omega * tw - k * xg)
     td = np.arange(1, int(np.floor(duration_s * diag_rate_hz)) + 1) / diag_rate_hz
 
-    names = [f"hinge_{i + 1}" for i in range(n)]
+    n_names = n if n_joint_names is None else n_joint_names
+    names = [f"hinge_{i + 1}" for i in range(n_names)]
     events = []   # (log_ns, seq, topic, msg)
     seq = 0
 
@@ -141,8 +154,8 @@ def write_synthetic_bag(
 
     for j, tj in enumerate(t):
         add(tj, "/joint_states", T["sensor_msgs/msg/JointState"](
-            header=_header(tj, ""), name=names, position=theta[j].copy(),
-            velocity=theta_dot[j].copy(), effort=effort[j].copy()))
+            header=_header(tj, ""), name=names, position=np.resize(theta[j], n_names),
+            velocity=np.resize(theta_dot[j], n_names), effort=np.resize(effort[j], n_names)))
         for i in range(n):
             add(tj, f"/hinge_{i + 1}/wrench", T["geometry_msgs/msg/WrenchStamped"](
                 header=_header(tj, f"hinge_{i + 1}"),

@@ -188,7 +188,7 @@ class WaveSurfaceModel:
     ``a r(t) cos(omega t - k x)`` exactly once the ramp r(t) is complete
     (during the ramp the envelope is transported with the crest). For irregular
     seas it is a frozen-shape approximation at the phase speed of the peak
-    frequency (``peak_period_s`` of the wave section, or the mean
+    frequency (``tp_s`` of the wave section, or the mean
     zero-up-crossing period of the record when the configuration has none):
     exact at the gauge, approximate away from it (dispersion is ignored).
     """
@@ -210,7 +210,7 @@ class WaveSurfaceModel:
             omega = _number(wave["omega_rad_s"], "configuration", "wave.omega_rad_s")
             how = f"regular wave, omega = {omega:.4g} rad/s"
         else:
-            for key in ("peak_period_s", "tp_s", "Tp_s", "period_s"):
+            for key in ("tp_s", "peak_period_s", "period_s"):
                 if key in wave:
                     omega = 2.0 * math.pi / _number(wave[key], "configuration", f"wave.{key}")
                     how = f"{kind} sea, phase speed at the peak period wave.{key}"
@@ -434,7 +434,7 @@ def classify_topic(topic: str, msgtype: str) -> tuple[str, int | None] | None:
 
 def read_bag(bag_path: str | pathlib.Path, config_path: str | pathlib.Path | None = None) -> BagContents:
     """Read a rosbag2 bag (metadata.yaml + .mcap) of a wec_twin run into column arrays."""
-    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.rosbag2 import ReaderError
     from rosbags.typesys import Stores, get_typestore
 
@@ -446,8 +446,8 @@ def read_bag(bag_path: str | pathlib.Path, config_path: str | pathlib.Path | Non
     try:
         reader = AnyReader([bag_path], default_typestore=typestore)
         reader.open()
-    except (ReaderError, OSError, KeyError, ValueError) as exc:
-        raise VisualisationError(f"{bag_path}: cannot open bag: {exc}") from None
+    except (AnyReaderError, ReaderError, OSError, KeyError, ValueError) as exc:
+        raise VisualisationError(f"{bag_path}: cannot open bag (truncated or corrupt?): {exc}") from None
     try:
         custom = _bag_custom_data(bag_path)
         kinds = {}
@@ -653,7 +653,12 @@ def log_static_scene(rec: rr.RecordingStream, geom: PlatformGeometry, surface: W
                                                       colors=[cols[i], cols[i] // 2]), static=True)
         rec.log(f"{E_PLOT_MOMENT}/{h}", rr.SeriesLines(names=[f"{h} My"], colors=[cols[i]]), static=True)
     rec.log(E_PLOT_WAVE, rr.SeriesLines(names=["gauge"], colors=[WATER_COLOUR]), static=True)
-    for status, key in diagnostics_keys:
+    log_diagnostics_styles(rec, diagnostics_keys)
+
+
+def log_diagnostics_styles(rec: rr.RecordingStream, keys: Iterable[tuple[str, str]]) -> None:
+    """Series names of the numeric diagnostics (status name, key)."""
+    for status, key in keys:
         rec.log(diagnostics_entity(status, key), rr.SeriesLines(names=[key]), static=True)
 
 
