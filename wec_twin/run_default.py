@@ -6,11 +6,13 @@ Starts three separate ROS 2 processes, as ``ros2 launch wec_twin twin.launch.py`
 
 * ``logger``      (wec_twin.nodes.logger_node, parameter ``output_dir``)
 * ``simulator``   (wec_twin.nodes.simulator_node, parameters ``config``, ``real_time_factor``)
-* ``wave_source`` (wec_twin.nodes.wave_source_node, ``duration_s`` of wave time at ``real_time_factor``;
-  it holds t = 0 until the simulator and logger subscribed, then exits when done)
+* ``wave_source`` (wec_twin.nodes.wave_source_node) with ``duration + latency`` s of wave time at
+  ``real_time_factor``, where latency = ``excitation.impulse_response_half_width_s`` (the twin runs
+  that far behind its wave input); it holds t = 0 until the simulator and logger subscribed.
 
-When the wave source has finished (plus ``--settle`` seconds of wall time) the
-simulator and then the logger get SIGINT (SIGKILL after ``--stop-timeout``).
+The orchestrator watches ``joint_states`` (best-effort); when the simulator's
+stamps reach ``duration`` the wave source, the simulator and then the logger get
+SIGINT (SIGKILL after ``--stop-timeout``).
 If any process dies early the run fails with its exit code and the tail of its
 log. Finally the bag is read back with the independent ``rosbags`` library and
 a summary is printed: bag path, message count per topic, max |theta - theta0|
@@ -88,6 +90,43 @@ class Child:
         return self.proc.returncode
 
 
+class Progress:
+    """Watches the simulator's ``joint_states`` stamps (best-effort, as a monitoring client would)."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.qos import qos_profile_sensor_data
+        from rclpy.signals import SignalHandlerOptions
+        from sensor_msgs.msg import JointState
+
+        self._rclpy = rclpy
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("run_default_monitor", context=self.ctx)
+        self.sim_time_s = None
+        self.node.create_subscription(JointState, "joint_states", self._cb, qos_profile_sensor_data)
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def _cb(self, msg):
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.sim_time_s = t if self.sim_time_s is None else max(self.sim_time_s, t)
+
+    def spin(self, timeout_s: float):
+        end = time.monotonic() + timeout_s
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            self.executor.spin_once(timeout_sec=left)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.shutdown(context=self.ctx)
+
+
 def arm_angles_rad(config_path: pathlib.Path) -> list:
     """theta0 of every float, from the configuration (arm_angle_deg)."""
     cfg = yaml.safe_load(config_path.read_text()) or {}
@@ -155,7 +194,7 @@ def print_summary(s: dict, out=sys.stdout) -> None:
 
 
 def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output_root: pathlib.Path,
-        rate_hz: float = 50.0, settle_s: float = 2.0, stop_timeout_s: float = 10.0,
+        rate_hz: float = 50.0, settle_s: float = 15.0, stop_timeout_s: float = 10.0,
         startup_timeout_s: float = 30.0, modules=None) -> dict:
     modules = dict(NODE_MODULES, **(modules or {}))
     stamp = time.strftime("%Y%m%d_%H%M%S")
@@ -166,49 +205,61 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env["PYTHONUNBUFFERED"] = "1"
-    print(f"run_default: config {config}, {duration_s:g} s of wave time at {real_time_factor:g}x real time, "
+    print(f"run_default: config {config}, {duration_s:g} s simulated at {real_time_factor:g}x real time, "
           f"ROS_DOMAIN_ID={env.get('ROS_DOMAIN_ID', '0')}, logs in {log_dir}", flush=True)
 
+    cfg = yaml.safe_load(config.read_text()) or {}
+    latency_s = float((cfg.get("excitation") or {}).get("impulse_response_half_width_s", 0.0) or 0.0)
+    wave_duration_s = duration_s + latency_s
+    print(f"run_default: wave input {wave_duration_s:g} s = {duration_s:g} s simulated + {latency_s:g} s "
+          f"excitation latency (the twin runs that far behind its wave input)", flush=True)
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE",) if k in env})
+
     children: list = []
+    monitor = None
     try:
         children.append(Child("logger", modules["logger"], {"output_dir": str(bag_dir)}, log_dir, env))
         children.append(Child("simulator", modules["simulator"],
                               {"config": str(config), "real_time_factor": _fmt(real_time_factor)}, log_dir, env))
         wave = Child("wave_source", modules["wave_source"],
                      {"config": str(config), "real_time_factor": _fmt(real_time_factor),
-                      "rate_hz": _fmt(rate_hz), "duration_s": _fmt(duration_s),
+                      "rate_hz": _fmt(rate_hz), "duration_s": _fmt(wave_duration_s),
                       "wait_for_subscribers": 2, "wait_timeout_s": _fmt(startup_timeout_s)}, log_dir, env)
         children.append(wave)
+        monitor = Progress()
         t0 = time.monotonic()
-        deadline = t0 + startup_timeout_s + duration_s / max(real_time_factor, 1e-9) + 30.0
-        while wave.poll() is None:
+        deadline = t0 + startup_timeout_s + wave_duration_s / real_time_factor + 30.0 + settle_s
+        wave_done_at = None
+        while monitor.sim_time_s is None or monitor.sim_time_s < duration_s - 1e-6:
+            monitor.spin(0.1)
             for c in children[:-1]:
                 if c.poll() is not None:
                     raise RunError(f"{c.name} exited early with code {c.poll()}; last log lines "
                                    f"({c.log_path}):\n{c.tail()}")
-            if time.monotonic() > deadline:
-                raise RunError(f"wave_source did not finish within {deadline - t0:.0f} s; last log lines:\n"
-                               f"{wave.tail()}")
-            time.sleep(0.1)
-        if wave.poll() != 0:
-            raise RunError(f"wave_source failed with code {wave.poll()}; last log lines ({wave.log_path}):\n"
-                           f"{wave.tail()}")
-        print(f"run_default: wave input finished after {time.monotonic() - t0:.1f} s wall time", flush=True)
-        end = time.monotonic() + settle_s
-        while time.monotonic() < end:
-            for c in children[:-1]:
-                if c.poll() is not None:
-                    raise RunError(f"{c.name} exited early with code {c.poll()}; last log lines "
-                                   f"({c.log_path}):\n{c.tail()}")
-            time.sleep(0.1)
-        # stop the producer first, then the recorder, so the recorder sees the last messages
+            if wave.poll() is not None and wave_done_at is None:
+                if wave.poll() != 0:
+                    raise RunError(f"wave_source failed with code {wave.poll()}; last log lines "
+                                   f"({wave.log_path}):\n{wave.tail()}")
+                wave_done_at = time.monotonic()
+                print(f"run_default: wave input finished after {wave_done_at - t0:.1f} s wall time", flush=True)
+            now = time.monotonic()
+            if now > deadline or (wave_done_at is not None and now - wave_done_at > settle_s):
+                where = "no joint_states yet" if monitor.sim_time_s is None else \
+                    f"joint_states reached t = {monitor.sim_time_s:.2f} s"
+                raise RunError(f"the simulator did not reach t = {duration_s:g} s in time ({where}); last "
+                               f"simulator log lines:\n{children[1].tail()}")
+        print(f"run_default: simulator reached t = {monitor.sim_time_s:.2f} s after "
+              f"{time.monotonic() - t0:.1f} s wall time; stopping", flush=True)
+        # stop the source and the producer first, then the recorder, so it sees the last messages
+        wave.stop(3.0)
         for c in (children[1], children[0]):
             code = c.stop(stop_timeout_s)
             if code not in (0, -signal.SIGINT, 130):
                 raise RunError(f"{c.name} exited with code {code} on SIGINT; last log lines ({c.log_path}):\n"
                                f"{c.tail()}")
-        wave.stop(1.0)
     finally:
+        if monitor is not None:
+            monitor.close()
         for c in reversed(children):
             if c.proc.poll() is None:
                 c.stop(stop_timeout_s)
@@ -224,12 +275,13 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m wec_twin.run_default", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default=None, help="wec_twin YAML configuration (default: shipped single_float.yaml)")
-    ap.add_argument("--duration", type=float, default=60.0, help="wave time to run (s), default 60")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated time to run (s), default 60")
     ap.add_argument("--rate", type=float, default=5.0,
                     help="real-time factor of wave source and simulator (default 5: 60 s in ~12 s)")
     ap.add_argument("--wave-rate-hz", type=float, default=50.0, help="wave_source sample rate (Hz)")
     ap.add_argument("--output-dir", default="bags_out", help="runs are written to OUTPUT_DIR/run_<time>/")
-    ap.add_argument("--settle", type=float, default=2.0, help="wall seconds to keep running after the wave ends")
+    ap.add_argument("--settle", type=float, default=15.0,
+                    help="wall seconds the simulator may take to reach --duration after the wave input ended")
     args = ap.parse_args(argv)
     if not (args.duration > 0 and math.isfinite(args.duration)):
         ap.error(f"--duration must be > 0, got {args.duration}")
