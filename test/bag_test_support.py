@@ -160,3 +160,50 @@ def start_diag_listener(tmp_path, env, python, duration_s):
     script.write_text(DIAG_LISTENER_SOURCE)
     return subprocess.Popen([python, str(script), str(duration_s)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+RECEIVER_SOURCE = r'''
+"""Subscribe to topics (reliable, depth 1000), record monotonic arrival time and content
+index of each message; print one JSON object at the end."""
+import json, sys, time
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock
+args = json.loads(sys.argv[1])
+rclpy.init()
+node = Node("bag_test_receiver")
+got = {"/joint_states": [], "/hinge_1/wrench": [], "/clock": []}
+qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+node.create_subscription(JointState, "/joint_states",
+    lambda m: got["/joint_states"].append((time.monotonic(), round(m.position[0] * 1e3))), qos)
+node.create_subscription(WrenchStamped, "/hinge_1/wrench",
+    lambda m: got["/hinge_1/wrench"].append((time.monotonic(), round(m.wrench.force.z))), qos)
+node.create_subscription(Clock, "/clock",
+    lambda m: got["/clock"].append((time.monotonic(), m.clock.sec * 10**9 + m.clock.nanosec)), 100)
+try:
+    from rclpy.experimental.events_executor import EventsExecutor
+    ex = EventsExecutor()
+except ImportError:
+    ex = rclpy.executors.SingleThreadedExecutor()
+ex.add_node(node)
+print(json.dumps({"ready": True}), flush=True)
+t0 = time.monotonic()
+while time.monotonic() - t0 < args["duration_s"]:
+    ex.spin_once(timeout_sec=0.05)
+    if args.get("expect") and len(got["/joint_states"]) >= args["expect"] and \
+            time.monotonic() - got["/joint_states"][-1][0] > 0.5:
+        break
+print(json.dumps({"got": got}), flush=True)
+node.destroy_node()
+rclpy.shutdown()
+'''
+
+
+def start_receiver(tmp_path, env, python, **args):
+    script = tmp_path / "bag_test_receiver.py"
+    script.write_text(RECEIVER_SOURCE)
+    return subprocess.Popen([python, str(script), json.dumps(args)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -313,6 +313,7 @@ class BagWriter:
              "topic_type_hash": t.type_description_hash})
 
     def _finish_file(self) -> None:
+        self._writer.flush()           # last chunk first, then the rosbag2 metadata record
         self._writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
             self._metadata(False)["rosbag2_bagfile_information"], sort_keys=False)})
         self._writer.finish()

@@ -1,0 +1,119 @@
+"""The player as its own process publishing a bag over DDS to a receiver process:
+all messages arrive, in order, with the original timing (error measured); --rate,
+--topics, --start-offset and --clock work; bad bags give a clear error and exit 2."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bag_test_support import kill_all, read_json_line, start_receiver
+from test_bag_writer_reader import T0, joint_state, wrench
+from wec_twin.bag_io import BagWriter, qos_dict
+
+N_JS = 250          # 100 Hz with jitter, 2.5 s
+N_W = 50
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    path = tmp_path_factory.mktemp("play") / "playme"
+    rng = np.random.default_rng(7)
+    t_js = T0 + np.cumsum(rng.uniform(5e6, 15e6, N_JS)).astype(np.int64)   # irregular
+    t_w = T0 + np.arange(N_W, dtype=np.int64) * 50_000_000
+    with BagWriter(path) as w:
+        w.add_topic("/joint_states", "sensor_msgs/msg/JointState", [qos_dict()])
+        w.add_topic("/hinge_1/wrench", "geometry_msgs/msg/WrenchStamped", [qos_dict()])
+        events = [(int(t), "/joint_states", i) for i, t in enumerate(t_js)] + \
+                 [(int(t), "/hinge_1/wrench", i) for i, t in enumerate(t_w)]
+        for t, topic, i in sorted(events):
+            w.write(topic, joint_state(i) if topic == "/joint_states" else wrench(i), t)
+    return path, t_js, t_w
+
+
+def _play(tmp_path, ros_env, python_exe, bag_path, *args, expect):
+    rx = start_receiver(tmp_path, ros_env, python_exe, duration_s=25, expect=expect)
+    player = None
+    try:
+        read_json_line(rx, "ready", 30)
+        player = subprocess.Popen([python_exe, "-m", "wec_twin.nodes.player_node",
+                                   str(bag_path), "--delay", "1.5", *args], env=ros_env,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        out, err = player.communicate(timeout=60)
+        assert player.returncode == 0, err
+        got = read_json_line(rx, "got", 40)["got"]
+    finally:
+        kill_all(player, rx)
+    return got, out
+
+
+def _timing_error_ms(arrivals, log_ns, rate):
+    a = np.asarray(arrivals) - arrivals[0]
+    want = (np.asarray(log_ns) - log_ns[0]) / 1e9 / rate
+    err = (a - want) - np.median(a - want)
+    return np.abs(err) * 1e3
+
+
+def test_play_all_with_original_timing_and_clock(tmp_path, ros_env, python_exe, bag):
+    path, t_js, t_w = bag
+    got, out = _play(tmp_path, ros_env, python_exe, path, "--clock", "50", expect=N_JS)
+    js = got["/joint_states"]
+    assert [i for _, i in js] == list(range(N_JS))
+    assert [i for _, i in got["/hinge_1/wrench"]] == list(range(N_W))
+    err = _timing_error_ms([t for t, _ in js], t_js, 1.0)
+    print(f"receiver-side timing error: p50 {np.percentile(err, 50):.3f} ms, "
+          f"p99 {np.percentile(err, 99):.3f} ms ({out.strip()})")
+    assert np.percentile(err, 50) < 2.0 and np.percentile(err, 99) < 10.0
+    clock = [c for _, c in got["/clock"]]
+    assert len(clock) >= 0.8 * 50 * (t_js[-1] - T0) / 1e9
+    assert clock == sorted(clock) and T0 <= clock[0] and clock[-1] <= max(t_js[-1], t_w[-1])
+    assert "timing error p50" in out
+
+
+def test_rate_topics_and_start_offset(tmp_path, ros_env, python_exe, bag):
+    path, t_js, _ = bag
+    offset_s = 1.0
+    first = int(np.searchsorted(t_js, T0 + int(offset_s * 1e9)))
+    got, _ = _play(tmp_path, ros_env, python_exe, path, "--rate", "2", "--topics",
+                   "joint_states", "--start-offset", str(offset_s), expect=N_JS - first)
+    js = got["/joint_states"]
+    assert got["/hinge_1/wrench"] == [] and got["/clock"] == []
+    assert [i for _, i in js] == list(range(first, N_JS))
+    span_s = js[-1][0] - js[0][0]
+    assert span_s == pytest.approx((t_js[-1] - t_js[first]) / 1e9 / 2.0, abs=0.05)
+    err = _timing_error_ms([t for t, _ in js], t_js[first:], 2.0)
+    assert np.percentile(err, 50) < 2.0
+
+
+def _run_player(python_exe, ros_env, *args):
+    return subprocess.run([python_exe, "-m", "wec_twin.nodes.player_node", *args, "--delay", "0"],
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+
+
+def test_bad_bags_give_clear_errors(tmp_path, ros_env, python_exe, bag):
+    import shutil
+    path = bag[0]
+    trunc = tmp_path / "trunc"
+    shutil.copytree(path, trunc)
+    f = next(trunc.glob("*.mcap"))
+    f.write_bytes(f.read_bytes()[:-500])
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(path, corrupt)
+    f = next(corrupt.glob("*.mcap"))
+    data = bytearray(f.read_bytes())
+    from mcap.reader import make_reader
+    with open(f, "rb") as fh:
+        chunk = make_reader(fh).get_summary().chunk_indexes[0]
+    mid = chunk.chunk_start_offset + chunk.chunk_length // 2
+    for k in range(mid, mid + 64):      # inside the compressed chunk data
+        data[k] ^= 0x5A
+    f.write_bytes(bytes(data))
+    cases = [((str(trunc),), "truncated"), ((str(corrupt),), "corrupt"),
+             ((str(tmp_path / "missing"),), "does not exist"),
+             ((str(path), "--topics", "wave/elevation"), "no topic 'wave/elevation'"),
+             ((str(path), "--rate", "0"), "--rate must be > 0")]
+    for args, text in cases:
+        r = _run_player(python_exe, ros_env, *args)
+        assert r.returncode == 2, (args, r.stdout, r.stderr)
+        assert text in r.stderr, (args, r.stderr)
+        assert "Traceback" not in r.stderr + r.stdout, r.stderr
