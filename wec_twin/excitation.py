@@ -20,6 +20,8 @@ afterwards; this keeps the interpolation accurate for floats far from x = 0.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .waves import wavenumber
@@ -58,10 +60,13 @@ class DirectExcitation:
     x = 0) describe the incident wave; ``ramp`` is a callable t -> [0, 1].
     """
 
-    def __init__(self, db, omega_rad_s, amplitude_m, ramp=None, direction_rad: float = 0.0):
+    def __init__(self, db, omega_rad_s, amplitude_m, ramp=None, direction_rad: float = 0.0,
+                 ramp_s: float | None = None):
         self.omega_rad_s = np.atleast_1d(np.asarray(omega_rad_s, float))
         amp = np.atleast_1d(np.asarray(amplitude_m, complex))
         self.coefficients = amp[:, None] * excitation_coefficients(db, self.omega_rad_s, direction_rad)
+        if ramp_s is not None:
+            ramp = _HalfCosineRamp(ramp_s)
         self.ramp = ramp
         self._phasor = np.empty(len(self.omega_rad_s), complex)
         self._force = np.empty(self.coefficients.shape[1])
@@ -82,6 +87,20 @@ class DirectExcitation:
         if self.ramp is not None:
             f *= np.array([self.ramp(ti) for ti in t])[:, None]
         return f
+
+
+class _HalfCosineRamp:
+    """Scalar-fast half-cosine ramp, identical to :func:`wec_twin.waves.ramp_factor`."""
+
+    def __init__(self, ramp_s: float):
+        self.ramp_s = float(ramp_s)
+
+    def __call__(self, t_s: float) -> float:
+        if self.ramp_s <= 0.0 or t_s >= self.ramp_s:
+            return 1.0
+        if t_s <= 0.0:
+            return 0.0
+        return 0.5 * (1.0 - math.cos(math.pi * t_s / self.ramp_s))
 
 
 def excitation_impulse_response(db, tau_s, direction_rad: float = 0.0, gauge_x_m: float = 0.0):

@@ -28,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .multibody import coordinate_partition
+from scipy.linalg import lapack
+
+from .multibody import COORDS_PER_BODY, coordinate_partition
 
 
 class ConvergenceError(RuntimeError):
@@ -63,6 +65,103 @@ class AugmentedNewmark:
         self.t_s = 0.0
         self._q_force = np.zeros(n)
         self._memory = np.zeros(n)
+        self._setup_fast_path()
+
+    # ---- fast path -------------------------------------------------------------
+    def _setup_fast_path(self):
+        """Detect the structure of floats pinned to the platform, one joint per body, in order.
+
+        Then the dependent coordinates are the bodies' translations, their
+        Jacobian block is the identity, and the Newton-Raphson correction
+        ``q_d -= C_qd^-1 C`` is exact in one iteration (the constraints are
+        linear in the translations). The fast path evaluates exactly the same
+        equations with strided views instead of general index arrays.
+        """
+        mb, model = self.mb, self.model
+        n_b = mb.n_bodies
+        self.fast = (len(mb.joints) == n_b and all(j.body == i for i, j in enumerate(mb.joints))
+                     and np.array_equal(self.dependent, np.sort(np.r_[np.arange(0, 3 * n_b, 3),
+                                                                       np.arange(1, 3 * n_b, 3)])))
+        if not self.fast:
+            return
+        s = model.sign
+        self._offset_x = np.array([j.body_point_m[0] for j in mb.joints], float)
+        self._offset_z = np.array([j.body_point_m[1] for j in mb.joints], float)
+        self._hinge_x = np.array([j.platform_point_m[0] for j in mb.joints], float)
+        self._hinge_z = np.array([j.platform_point_m[1] for j in mb.joints], float)
+        self._stiffness_q = s[:, None] * model.hydrostatics.stiffness * s[None, :]
+        self._gamma = np.zeros(mb.n_constraints)
+        self._jac = np.zeros((mb.n_constraints, model.n_coords))
+        self._jac[0::2, 0::3] = np.eye(n_b)
+        self._jac[1::2, 1::3] = np.eye(n_b)
+        self._jac_flat = self._jac.reshape(-1)
+        n = model.n_coords
+        self._jac_psi_x = (2 * np.arange(n_b)) * n + 3 * np.arange(n_b) + 2
+        self._jac_psi_z = (2 * np.arange(n_b) + 1) * n + 3 * np.arange(n_b) + 2
+        self.refresh_damping()
+
+    def refresh_damping(self) -> None:
+        """Rebuild the velocity-proportional matrix (radiation k=0 term + PTO) after a PTO change."""
+        if not getattr(self, "fast", False):
+            return
+        s = self.model.sign
+        d = s[:, None] * self.model.radiation.instantaneous_damping * s[None, :]
+        d[2::3, 2::3] += np.diag(self.model.pto.damping_n_m_s)
+        self._damping_q = d
+        self._pto_version = self.model.pto.version
+
+    def _kinematics(self, q):
+        psi = q[2::3]
+        c, s = np.cos(psi), np.sin(psi)
+        rx = c * self._offset_x - s * self._offset_z
+        rz = s * self._offset_x + c * self._offset_z
+        return rx, rz
+
+    def _fast_step(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+        dt = self.dt_s
+        model = self.model
+        minv = self._minv
+        # outer loop: explicit Newmark predictor of the coordinates
+        q_new = self.q + dt * self.qd + (0.5 * dt * dt) * self.qdd
+        rx, rz = self._kinematics(q_new)
+        # inner loop: Newton-Raphson on C(q) = 0 over the translations (exact in one iteration)
+        q_new[0::3] = self._hinge_x - rx
+        q_new[1::3] = self._hinge_z - rz
+        jac = self._jac
+        flat = self._jac_flat
+        flat[self._jac_psi_x] = -rz
+        flat[self._jac_psi_z] = rx
+        if self._pto_version != model.pto.version:
+            self.refresh_damping()
+        minv_jt = minv @ jac.T
+        chol, info = lapack.dpotrf(jac @ minv_jt)
+        if info:
+            raise np.linalg.LinAlgError("constraint Schur complement is not positive definite")
+        q_static = model.sign * (excitation_next_bem + memory_next_bem) \
+            - self._stiffness_q @ (q_new - model.q_rest)
+        minv_q_static = minv @ q_static
+        gamma = self._gamma
+
+        def solve(qd):
+            w = qd[2::3]
+            qd[0::3] = rz * w                        # velocity projection: C_q qd = 0
+            qd[1::3] = -rx * w
+            minv_q = minv_q_static - minv @ (self._damping_q @ qd)
+            w2 = w * w
+            gamma[0::2] = rx * w2
+            gamma[1::2] = rz * w2
+            lam = lapack.dpotrs(chol, jac @ minv_q - gamma)[0]
+            return minv_q - minv_jt @ lam, lam
+
+        qd_pred = self.qd + dt * self.qdd
+        qdd_pred, _ = solve(qd_pred)
+        qd_new = self.qd + (0.5 * dt) * (self.qdd + qdd_pred)
+        self.qdd, self.lam = solve(qd_new)
+        self.q, self.qd = q_new, qd_new
+        self.t_s += dt
+        pos_res = max(np.abs(q_new[0::3] + rx - self._hinge_x).max(), np.abs(q_new[1::3] + rz - self._hinge_z).max())
+        vel_res = np.abs(jac @ qd_new).max()
+        return StepInfo(1, float(pos_res), float(vel_res))
 
     # ---- the augmented solve (Eq. 22) ---------------------------------------
     def accelerations(self, q, qd, excitation_bem, memory_bem):
@@ -112,6 +211,12 @@ class AugmentedNewmark:
 
     def step(self, excitation_next_bem, memory_next_bem) -> StepInfo:
         """Advance one step to t + dt with the excitation and memory history forces at t + dt."""
+        if self.fast:
+            return self._fast_step(excitation_next_bem, memory_next_bem)
+        return self.step_general(excitation_next_bem, memory_next_bem)
+
+    def step_general(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+        """The step for any joint layout (general coordinate partition and Newton-Raphson)."""
         dt = self.dt_s
         q_new = self.q + dt * self.qd + (0.5 * dt * dt) * self.qdd
         iterations = self.solve_positions(q_new)

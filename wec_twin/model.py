@@ -87,7 +87,12 @@ class WecModel:
         self.q_rest = self.multibody.rest_coordinates()
         self.sign = np.tile([1.0, 1.0, -1.0], len(bodies))       # q-space <-> BEM DOFs
         s = self.sign
-        a_inf_q = s[:, None] * self.db.added_mass_inf.T * s[None, :]
+        # potential-flow added mass is symmetric; BEM meshes leave a small asymmetry, and the
+        # Schur complement of the augmented system is factorised as symmetric positive definite
+        a_inf = 0.5 * (self.db.added_mass_inf + self.db.added_mass_inf.T)
+        self.added_mass_asymmetry = float(np.abs(self.db.added_mass_inf - self.db.added_mass_inf.T).max()
+                                          / max(np.abs(np.diag(self.db.added_mass_inf)).max(), 1e-300))
+        a_inf_q = s[:, None] * a_inf * s[None, :]
         self.mass_matrix = self.multibody.rigid_body_mass_matrix() + a_inf_q
         self.mass_matrix_inv = np.linalg.inv(self.mass_matrix)
         self.hydrostatics = LinearHydrostatics(self.db.hydrostatic_stiffness)

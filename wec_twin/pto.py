@@ -19,6 +19,7 @@ class LinearDamperPTO:
 
     def __init__(self, damping_n_m_s):
         self.damping_n_m_s = np.array(damping_n_m_s, dtype=float)
+        self.version = 0          # incremented on every change, so solvers can refresh cached matrices
         self.set_damping(self.damping_n_m_s)
 
     def set_damping(self, damping_n_m_s, max_n_m_s: float = 1e9) -> None:
@@ -35,6 +36,7 @@ class LinearDamperPTO:
             raise PtoDamperError(f"PTO damping above {max_n_m_s:g} N m s makes the explicit integrator "
                                  f"unstable at this time step")
         self.damping_n_m_s[:] = value
+        self.version += 1
 
     def moment_on_arm(self, theta_dot_rad_s) -> np.ndarray:
         """M_PTO on each arm about -y (N m)."""

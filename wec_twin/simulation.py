@@ -62,7 +62,8 @@ class Twin:
         if excitation == "direct":
             self.wave = wave if wave is not None else make_wave(config)
             omega, amp = self.wave.components()
-            self.direct = DirectExcitation(self.model.db, omega, amp, ramp=self.wave.ramp)
+            self.direct = DirectExcitation(self.model.db, omega, amp, ramp=self.wave.ramp,
+                                           ramp_s=getattr(self.wave, "ramp_s", None))
             self.latency_s = 0.0
             self.n_prime = 0
             self._initialize(0.0, self.direct.force(0.0))
