@@ -112,7 +112,8 @@ def cmd_rao(args) -> int:
     omega = np.linspace(args.omega_min, args.omega_max, args.n)
     fr = solve_frequency_domain(model, omega, radiation=args.radiation)
     db = model.db
-    print(ogilvie_check(model.radiation, db.omega_rad_s, db.added_mass, db.radiation_damping, db.added_mass_inf))
+    print(ogilvie_check(model.radiation, db.omega_rad_s, db.added_mass, db.radiation_damping, db.added_mass_inf,
+                       omega_min_rad_s=0.3))
     names = [f"hinge_{i + 1}" for i in range(model.n_joints)]
     header = ["omega_rad_s"] + [f"{h}.{q}" for h in names for q in
                                 ("rao_rad_m", "force_x_n_m", "force_z_n_m", "torque_y_n_m_m", "power_w_m2")]

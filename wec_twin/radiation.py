@@ -30,20 +30,55 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def retardation_kernel(omega_rad_s, radiation_damping, t_s) -> np.ndarray:
-    """K(t) = (2/pi) int B(omega) cos(omega t) d omega, (n_t, n_dof, n_dof).
+def damping_tail_exponents(omega_rad_s, radiation_damping, n_fit: int = 6, p_min: float = 2.0,
+                           p_max: float = 8.0) -> np.ndarray:
+    """Power-law decay exponents p_ij of B_ij(omega) ~ omega^-p beyond the last BEM frequency.
+
+    Fitted on the diagonal (log-log slope over the last ``n_fit`` frequencies,
+    clipped to [p_min, p_max]); off-diagonal entries use the mean exponent of
+    their two DOFs.
+    """
+    omega = np.asarray(omega_rad_s, float)[-n_fit:]
+    diag = np.abs(np.diagonal(radiation_damping[-n_fit:], axis1=1, axis2=2))       # [w, dof]
+    p = np.full(diag.shape[1], p_min)
+    ok = np.all(diag > 0, axis=0)
+    if np.any(ok):
+        slope = np.polyfit(np.log(omega), np.log(diag[:, ok]), 1)[0]
+        p[ok] = np.clip(-slope, p_min, p_max)
+    return 0.5 * (p[:, None] + p[None, :])
+
+
+def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
+                       tail_factor: float = 8.0, n_tail: int = 400) -> np.ndarray:
+    """K(t) = (2/pi) int_0^inf B(omega) cos(omega t) d omega, (n_t, n_dof, n_dof).
 
     Trapezoidal integration over the database frequencies with B(0) = 0
-    prepended (radiation damping vanishes at zero frequency).
+    prepended (radiation damping vanishes at zero frequency). With ``tail``,
+    B beyond the last frequency omega_max is continued by the power law of
+    :func:`damping_tail_exponents` up to ``tail_factor * omega_max``: cutting
+    the integral at omega_max would shift the reconstructed A(omega) by a
+    near-constant offset (a few % for surge of a hemisphere, whose damping
+    decays slowly).
     """
     omega = np.concatenate([[0.0], np.asarray(omega_rad_s, float)])
     damping = np.concatenate([np.zeros((1,) + radiation_damping.shape[1:]), radiation_damping], axis=0)
+    if tail:
+        w_max = omega[-1]
+        p = damping_tail_exponents(omega_rad_s, radiation_damping)
+        w_tail = np.geomspace(w_max, tail_factor * w_max, n_tail + 1)[1:]
+        b_tail = damping[-1][None] * (w_max / w_tail[:, None, None]) ** p[None]
+        omega = np.concatenate([omega, w_tail])
+        damping = np.concatenate([damping, b_tail], axis=0)
     weights = np.empty_like(omega)
     d = np.diff(omega)
     weights[0], weights[-1] = d[0] / 2, d[-1] / 2
     weights[1:-1] = (d[:-1] + d[1:]) / 2
-    cos = np.cos(np.outer(np.asarray(t_s, float), omega)) * weights
-    return (2.0 / np.pi) * np.einsum("tw,wij->tij", cos, damping)
+    t = np.asarray(t_s, float)
+    out = np.empty((len(t),) + damping.shape[1:])
+    for i in range(0, len(t), 2048):          # bounded temporaries for long kernels
+        cos = np.cos(np.outer(t[i:i + 2048], omega)) * weights
+        out[i:i + 2048] = np.einsum("tw,wij->tij", cos, damping)
+    return (2.0 / np.pi) * out
 
 
 class ConvolutionRadiation:
@@ -145,10 +180,18 @@ class OgilvieReport:
 
 
 def ogilvie_check(radiation: ConvolutionRadiation, omega_rad_s, added_mass, radiation_damping,
-                  added_mass_inf, omega_max_rad_s: float | None = None) -> OgilvieReport:
-    """Compare A(omega) = A_inf - (1/omega) int K sin, B = int K cos (kernel) with the BEM values."""
+                  added_mass_inf, omega_max_rad_s: float | None = None,
+                  omega_min_rad_s: float | None = None) -> OgilvieReport:
+    """Compare A(omega) = A_inf - (1/omega) int K sin, B = int K cos (kernel) with the BEM values.
+
+    ``omega_min_rad_s`` / ``omega_max_rad_s`` restrict the comparison to a band
+    (the lowest frequencies are dominated by the kernel's truncation time and
+    carry no wave energy for these floats).
+    """
     omega = np.asarray(omega_rad_s, float)
     sel = omega <= (omega_max_rad_s if omega_max_rad_s is not None else omega.max())
+    if omega_min_rad_s is not None:
+        sel &= omega >= omega_min_rad_s
     omega = omega[sel]
     z = radiation.frequency_response(omega).transpose(0, 2, 1)           # -> [w, rad, infl]
     a_k = added_mass_inf[None] + z.imag / omega[:, None, None]
