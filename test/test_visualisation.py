@@ -221,6 +221,7 @@ def test_force_arrows_scaled_and_labelled_in_newton(synthetic):
     bags, rrds = synthetic
     b, rrd = bags["two"], rrds["two"][0]
     scale = None
+    all_mag = []
     for i, f in enumerate(b.config["floats"], start=1):
         e = f"/world/hinge_loads/hinge_{i}"
         _, vec = rrd.column(e, "Arrows3D:vectors")
@@ -232,6 +233,7 @@ def test_force_arrows_scaled_and_labelled_in_newton(synthetic):
         hinge = np.array(f["centre_m"]) - f["arm_length_m"] * np.array([math.cos(th0), math.sin(th0)])
         np.testing.assert_allclose(org[:, [0, 2]], np.broadcast_to(hinge, (len(org), 2)), atol=1e-5)
         mag = np.hypot(fxz[:, 0], fxz[:, 1])
+        all_mag.append(mag)
         big = mag > 1e3
         ratio = np.linalg.norm(vec[big], axis=1) / mag[big]
         scale = ratio.mean() if scale is None else scale
@@ -242,8 +244,10 @@ def test_force_arrows_scaled_and_labelled_in_newton(synthetic):
         text = lab[j][0]
         assert text.startswith(f"hinge_{i} |F| = ") and text.endswith(" N")
         assert float(text.split("=")[1].rstrip(" N").replace(",", "")) == pytest.approx(mag[j], abs=1.0)
-    # automatic scale: the 99th-percentile force is drawn about one arm length long (1-2-5 rounding)
-    assert 0.2 * 14.0 / 1e6 < scale < 1e-3
+    # automatic scale: the 99th-percentile force is drawn ~0.6 arm length long (1-2-5 rounding)
+    f99 = np.percentile(np.concatenate(all_mag), 99)
+    assert 0.6 * 14.0 / f99 / 2.0 < scale < 0.6 * 14.0 / f99 * 2.0
+    assert any(math.isclose(scale / 10 ** math.floor(math.log10(scale)), m, rel_tol=1e-4) for m in (1, 2, 5))
 
 
 def test_wave_surface_equals_regular_wave_model(synthetic):

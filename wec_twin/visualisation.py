@@ -66,6 +66,8 @@ E_PLOT_MOMENT = "plots/hinge_moment_kn_m"
 E_PLOT_POWER = "plots/pto_power_kw"
 E_PLOT_WAVE = "plots/wave_elevation_m/gauge"
 E_PLOT_DIAG = "plots/diagnostics"
+SIMULATOR_STATUS = "wec_twin simulator"          # DiagnosticStatus.name of the simulator node
+TIMING_KEYS = ("real_time_factor", "step_time_mean_ms", "step_time_max_ms")
 
 
 class VisualisationError(ValueError):
@@ -618,8 +620,9 @@ def log_static_scene(rec: rr.RecordingStream, geom: PlatformGeometry, surface: W
     half_y = 5.0
     mins = [deck_x.min(), -half_y, deck_z0]
     sizes = [deck_x.max() - deck_x.min(), 2 * half_y, deck_z1 - deck_z0]
-    rec.log(E_PLATFORM, rr.Boxes3D(mins=[mins], sizes=[sizes], colors=[PLATFORM_COLOUR],
-                                   fill_mode="solid", labels=["platform"]), static=True)
+    # a wireframe deck, so that hinge load arrows pointing into it stay visible
+    rec.log(E_PLATFORM, rr.Boxes3D(mins=[mins], sizes=[sizes], colors=[PLATFORM_COLOUR], radii=[0.12],
+                                   fill_mode="majorwireframe", labels=["platform"]), static=True)
     legs = [[[x, y, deck_z0], [x, y, -depth]] for x in (deck_x.min() + 0.5, deck_x.max() - 0.5)
             for y in (-half_y + 0.5, half_y - 0.5)]
     rec.log(E_LEGS, rr.LineStrips3D(legs, radii=0.3, colors=[PLATFORM_COLOUR]), static=True)
@@ -761,15 +764,15 @@ def surface_times_s(t0_s: float, t1_s: float, rate_hz: float) -> np.ndarray:
 
 
 def auto_force_scale_m_per_n(record: TwinRecord, geom: PlatformGeometry) -> float:
-    """Arrow scale so the 99th-percentile hinge force is about one arm length (rounded to 1-2-5)."""
+    """Arrow scale so the 99th-percentile hinge force is ~0.6 arm length (nearest 1-2-5 value)."""
     mags = [np.linalg.norm(w.force_n, axis=1) for w in record.wrenches.values() if len(w.t_s)]
     f99 = float(np.nanpercentile(np.concatenate(mags), 99)) if mags else 0.0
     if not math.isfinite(f99) or f99 <= 0:
         return 1e-5
-    raw = float(geom.arm_length_m.mean()) / f99
+    raw = 0.6 * float(geom.arm_length_m.mean()) / f99
     e = math.floor(math.log10(raw))
     m = raw / 10**e
-    nice = max(x for x in (1.0, 2.0, 5.0) if x <= m) if m >= 1.0 else 1.0
+    nice = min((1.0, 2.0, 5.0, 10.0), key=lambda x: abs(math.log(m / x)))   # nearest in log
     return nice * 10**e
 
 
@@ -795,8 +798,8 @@ def make_blueprint(geom: PlatformGeometry, play_state: str = "following") -> rrb
     x0, x1 = geom.x_extent_m()
     xc = 0.5 * (x0 + x1)
     span = x1 - x0
-    eye = rrb.EyeControls3D(position=[xc + 0.1 * span, -1.1 * span, 0.3 * span],
-                            look_target=[xc, 0.0, 0.0], eye_up=[0.0, 0.0, 1.0])
+    eye = rrb.EyeControls3D(position=[xc + 0.1 * span, -1.3 * span, 0.35 * span],
+                            look_target=[xc, 0.0, 1.0], eye_up=[0.0, 0.0, 1.0])
     scene = rrb.Spatial3DView(origin=E_WORLD, name="Scene (world frame, z up)", eye_controls=eye,
                               background=[245, 247, 250])
     plots = rrb.Vertical(
@@ -805,7 +808,11 @@ def make_blueprint(geom: PlatformGeometry, play_state: str = "following") -> rrb
         rrb.TimeSeriesView(origin=E_PLOT_MOMENT, name="Hinge moment My (kN·m)"),
         rrb.TimeSeriesView(origin=E_PLOT_POWER, name="PTO power (kW)"),
         rrb.TimeSeriesView(origin="plots/wave_elevation_m", name="Wave elevation at gauge (m)"),
-        rrb.TimeSeriesView(origin=E_PLOT_DIAG, name="Diagnostics"),
+        rrb.Tabs(
+            rrb.TimeSeriesView(origin=E_PLOT_DIAG, name="Simulator timing",
+                               contents=[diagnostics_entity(SIMULATOR_STATUS, k) for k in TIMING_KEYS]),
+            rrb.TimeSeriesView(origin=E_PLOT_DIAG, name="All diagnostics"),
+            active_tab=0),
     )
     return rrb.Blueprint(
         rrb.Horizontal(scene, plots, column_shares=[3, 2]),
@@ -821,6 +828,7 @@ class ConversionSummary:
     bag: pathlib.Path
     n_floats: int
     topic_counts: dict[str, int]
+    t_start_s: float
     duration_s: float
     force_scale_m_per_n: float
     surface: str
@@ -856,9 +864,10 @@ def log_bag(rec: rr.RecordingStream, contents: BagContents, surface_rate_hz: flo
     if len(gt):
         log_wave_surface(rec, surface, surface_times_s(gt[0], gt[-1], surface_rate_hz), gt, ge)
     times = [s.t_s for s in (record.joints, record.wave) if s is not None and len(s.t_s)]
-    duration = float(max(t.max() for t in times) - min(t.min() for t in times)) if times else 0.0
+    t_start = float(min(t.min() for t in times)) if times else 0.0
+    duration = float(max(t.max() for t in times) - t_start) if times else 0.0
     return ConversionSummary(contents.bag, geom.n_floats, contents.topic_counts,
-                             duration, scale, surface.description, contents.read_time_s,
+                             t_start, duration, scale, surface.description, contents.read_time_s,
                              time.perf_counter() - t0, contents.config_source)
 
 

@@ -76,10 +76,15 @@ def add_bag_arguments(p: argparse.ArgumentParser) -> None:
                    help="display rate of the incident wave surface (default 20 Hz)")
     p.add_argument("--force-scale-m-per-n", type=float, default=None,
                    help="hinge force arrow length per newton (default: automatic, 99th percentile "
-                        "force = one arm length)")
+                        "force = 0.6 arm length, rounded to 1-2-5)")
     p.add_argument("--play-state", choices=("following", "playing", "paused"), default="following",
                    help="how the viewer opens: at the end of the run (following, default), playing "
                         "from the start, or paused at the start")
+    p.add_argument("--screenshot", metavar="OUT.png", type=pathlib.Path,
+                   help="render the default layout in a headless viewer (Vulkan; Debian "
+                        "mesa-vulkan-drivers without a GPU) and save it as PNG, then exit")
+    p.add_argument("--screenshot-time-s", type=float, default=None,
+                   help="simulation time shown in the screenshot (default: 80 %% of the run)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -116,8 +121,78 @@ def _connect_sink(rec, args, blueprint) -> str | None:
     return None
 
 
+def _free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rerun_executable() -> str:
+    """The ``rerun`` viewer binary of the installed rerun-sdk (beside this Python, else on PATH)."""
+    import shutil
+    beside = pathlib.Path(sys.executable).parent / "rerun"
+    found = str(beside) if beside.is_file() else shutil.which("rerun")
+    if found is None:
+        raise vis.VisualisationError("the 'rerun' viewer executable (rerun-sdk) was not found")
+    return found
+
+
+def render_screenshot(rrd: pathlib.Path, png: pathlib.Path, time_s: float, timeout_s: float = 60.0) -> None:
+    """Open ``rrd`` in a headless viewer, put the time cursor at ``time_s``, save a PNG (1920x1080).
+
+    Uses rerun.experimental.ViewerClient (the only way to choose the time cursor);
+    needs a Vulkan driver (a GPU, or Mesa's lavapipe from mesa-vulkan-drivers).
+    """
+    import time as _time
+
+    from rerun.experimental import ViewerClient
+
+    png = pathlib.Path(png).resolve()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    if png.exists():
+        png.unlink()
+    import os
+    old_rust_log = os.environ.get("RUST_LOG")
+    os.environ["RUST_LOG"] = old_rust_log or "error"      # the viewer's INFO/WARN lines are noise here
+    try:
+        viewer = ViewerClient.spawn(headless=True, port=_free_port(), hide_welcome_screen=True,
+                                    executable_path=rerun_executable())
+    except Exception as exc:  # missing graphics stack etc.
+        raise vis.VisualisationError(f"cannot start a headless Rerun viewer: {exc}") from None
+    finally:
+        if old_rust_log is None:
+            os.environ.pop("RUST_LOG", None)
+        else:
+            os.environ["RUST_LOG"] = old_rust_log
+    try:
+        viewer.open(str(pathlib.Path(rrd).resolve()))
+        deadline = _time.monotonic() + timeout_s
+        while viewer.get_state().loading and _time.monotonic() < deadline:
+            _time.sleep(0.2)
+        viewer.set_time(vis.TIMELINE, duration=float(time_s), play_state="paused")
+        _time.sleep(1.0)                           # let the views settle on the new time
+        viewer.save_screenshot(str(png))
+    except Exception as exc:
+        raise vis.VisualisationError(f"headless Rerun viewer failed to render {rrd}: {exc}") from None
+    finally:
+        try:
+            viewer.quit()
+        except Exception:
+            pass
+    if not png.is_file():
+        raise vis.VisualisationError(f"headless Rerun viewer produced no screenshot at {png}")
+
+
 def run_bag(args) -> int:
     """Convert / show one bag (``viewer --bag`` and ``wec-twin view``)."""
+    if getattr(args, "screenshot", None) is not None and (args.serve or args.save is None):
+        if args.serve:
+            raise vis.VisualisationError("--screenshot works with --save or alone, not with --serve")
+        import tempfile
+        with tempfile.TemporaryDirectory() as tmp:
+            args.save = pathlib.Path(tmp) / "screenshot.rrd"
+            return run_bag(args)
     contents = vis.read_bag(args.bag, args.config)
     if args.config is not None and not contents.config_source.startswith(str(args.config)):
         print(f"viewer: note: using the configuration stored in the bag ({contents.config_source}); "
@@ -136,6 +211,12 @@ def run_bag(args) -> int:
     if args.save is not None:
         rec.disconnect()
         print(f"viewer: saved {args.save}")
+        if getattr(args, "screenshot", None) is not None:
+            t = args.screenshot_time_s
+            if t is None:
+                t = summary.t_start_s + 0.8 * summary.duration_s
+            render_screenshot(args.save, args.screenshot, t)
+            print(f"viewer: screenshot at sim_time {t:.2f} s saved to {args.screenshot}")
     elif args.serve:
         print(f"viewer: serving {url} ; web viewer on http://localhost:{args.web_port} (Ctrl-C to stop)")
         _wait_for_interrupt()
