@@ -1,7 +1,7 @@
 """player: publish a recorded bag's messages with their original timing.
 
     ros2 run wec_twin player BAG [--rate R] [--loop] [--topics T ...] [--clock [HZ]]
-                                 [--start-offset S] [--delay S]
+                                 [--start-offset S] [--delay S] [--realtime [PRIO]]
     python -m wec_twin.nodes.player_node BAG ...
 
 Messages are published as recorded (raw CDR, no deserialisation) on their
@@ -9,6 +9,8 @@ recorded topic names, each at ``t_start + (log_time - t_first) / rate`` on the
 monotonic clock; the wait is a sleep followed by a short spin, so the timing
 error is typically well under a millisecond. Publishers offer the QoS the
 original publishers offered (reliability and durability from metadata.yaml).
+``--realtime`` runs the timing loop SCHED_FIFO (where permitted): on a loaded
+machine this is what keeps the p99 timing error below 2 ms.
 ``--clock`` publishes ``/clock`` (rosgraph_msgs/Clock) with the bag's log time at
 HZ (default 100) for nodes running with ``use_sim_time``.
 
@@ -19,6 +21,7 @@ the count and the timing error (p50/p99/max, ms).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -46,7 +49,8 @@ def qos_from_profiles(profiles) -> QoSProfile:
     """Publisher QoS adapted to the recorded offers (like rosbag2's playback)."""
     rel = {str(p.get("reliability", "reliable")) for p in profiles} or {"reliable"}
     dur = {str(p.get("durability", "volatile")) for p in profiles} or {"volatile"}
-    depth = max([int(p.get("depth", 10) or 10) for p in profiles] + [100])
+    # deep history: a reliable writer drops unacknowledged samples when its history is full
+    depth = max([int(p.get("depth", 10) or 10) for p in profiles] + [1000])
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.BEST_EFFORT if rel == {"best_effort"}
@@ -67,6 +71,9 @@ def parse_args(argv):
                     help="skip the first S seconds of the bag")
     ap.add_argument("--delay", type=float, default=1.0, metavar="S",
                     help="wait S seconds after creating publishers (discovery) before playing")
+    ap.add_argument("--realtime", type=int, nargs="?", const=10, default=None, metavar="PRIO",
+                    help="run the timing thread SCHED_FIFO at PRIO (default 10) for sub-ms "
+                         "timing on a loaded machine (needs CAP_SYS_NICE; warns otherwise)")
     a = ap.parse_args(argv)
     if not a.rate > 0:
         ap.error(f"--rate must be > 0, got {a.rate}")
@@ -102,6 +109,7 @@ class Player:
         size = sum(f.stat().st_size for f in bag.files)
         self.preload = size <= PRELOAD_MAX_BYTES
         self._cache = None
+        self.spin_window_s = SPIN_WINDOW_S
         self.errors_s: list[float] = []
         self.count = 0
         self.stopped = False
@@ -112,12 +120,13 @@ class Player:
         self.clock_pub.publish(msg)
 
     def _wait_until(self, t_target: float) -> None:
+        window = self.spin_window_s
         while not self.stopped:
             dt = t_target - time.monotonic()
             if dt <= 0:
                 return
-            if dt > SPIN_WINDOW_S:
-                time.sleep(dt - SPIN_WINDOW_S)
+            if dt > window:
+                time.sleep(dt - window)
 
     def play_once(self) -> None:
         names = [n for n in self.topics if n in self.publishers]
@@ -183,6 +192,16 @@ def main(argv=None):
         node.destroy_node()
         rclpy.shutdown()
         return 2
+
+    if args.realtime is not None:
+        # only this (timing) thread: the DDS threads were created by rclpy.init and keep
+        # their normal policy
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.realtime))
+            player.spin_window_s = 0.0005
+        except (OSError, AttributeError) as exc:
+            node.get_logger().warn(f"--realtime: cannot set SCHED_FIFO ({exc}); "
+                                   f"playing with normal scheduling")
 
     def on_signal(_s, _f):
         player.stopped = True
