@@ -14,9 +14,13 @@ fi
 STAMP="$VENV/.wec_twin_$(basename "$REQ").sha"
 SUM="$(cat "$REQ" "$REPO/requirements.txt" "$REPO/setup.py" "$REPO/setup.cfg" | sha256sum | cut -d' ' -f1)"
 if [ ! -f "$STAMP" ] || [ "$(cat "$STAMP")" != "$SUM" ]; then
-  echo "[wec_twin] installing $(basename "$REQ") into $VENV (quiet; first time takes a few minutes)" >&2
-  "$VENV/bin/python" -m pip install -q -r "$REQ"
-  "$VENV/bin/python" -m pip install -q --no-deps -e "$REPO"
+  echo "[wec_twin] installing $(basename "$REQ") into $VENV (first time takes a few minutes; log: $VENV/pip.log)" >&2
+  if ! { "$VENV/bin/python" -m pip install -q -r "$REQ" && \
+         "$VENV/bin/python" -m pip install -q --no-deps -e "$REPO"; } >"$VENV/pip.log" 2>&1; then
+    tail -n 40 "$VENV/pip.log" >&2
+    echo "[wec_twin] pip install failed (full log: $VENV/pip.log)" >&2
+    exit 1
+  fi
   echo "$SUM" > "$STAMP"
 fi
 export PATH="$VENV/bin:$PATH"

@@ -11,7 +11,7 @@ Starts three separate ROS 2 processes, as ``ros2 launch wec_twin twin.launch.py`
   that far behind its wave input); it holds t = 0 until the simulator and logger subscribed.
 
 The orchestrator watches ``joint_states`` (best-effort); when the simulator's
-stamps reach ``duration`` the wave source, the simulator and then the logger get
+stamps reach ``duration`` the simulator, the wave source and then the logger get
 SIGINT (SIGKILL after ``--stop-timeout``).
 If any process dies early the run fails with its exit code and the tail of its
 log. Finally the bag is read back with the independent ``rosbags`` library and
@@ -250,9 +250,8 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
                                f"simulator log lines:\n{children[1].tail()}")
         print(f"run_default: simulator reached t = {monitor.sim_time_s:.2f} s after "
               f"{time.monotonic() - t0:.1f} s wall time; stopping", flush=True)
-        # stop the source and the producer first, then the recorder, so it sees the last messages
-        wave.stop(3.0)
-        for c in (children[1], children[0]):
+        # stop the simulator first (it would go on on calm water), then the source, then the recorder
+        for c in (children[1], wave, children[0]):
             code = c.stop(stop_timeout_s)
             if code not in (0, -signal.SIGINT, 130):
                 raise RunError(f"{c.name} exited with code {code} on SIGINT; last log lines ({c.log_path}):\n"
