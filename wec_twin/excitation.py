@@ -31,11 +31,20 @@ def _dof_positions_x(db) -> np.ndarray:
     return np.repeat(np.asarray(db.body_centre_m)[:, 0], 3)
 
 
+def static_excitation(db) -> np.ndarray:
+    """X(omega -> 0) (n_dof,): a very long wave lifts the free surface uniformly by eta,
+    so each float feels its hydrostatic restoring force for a heave of eta:
+    ``X_0 = sum_b C[:, heave_b]`` (N per m for heave, 0 for surge and, about the centre, pitch).
+    """
+    c = np.asarray(db.hydrostatic_stiffness, float)
+    return c[:, 1::3].sum(axis=1)
+
+
 def excitation_coefficients(db, omega_rad_s, direction_rad: float = 0.0) -> np.ndarray:
     """X(omega) (n_omega, n_dof), N (or N m) per m amplitude, interpolated from the database.
 
-    Outside the database frequency range the coefficients are taken as zero
-    above omega_max and linearly to zero below omega_min.
+    Below omega_min the coefficients are interpolated linearly to their
+    long-wave limit (:func:`static_excitation`); above omega_max they are zero.
     """
     omega = np.atleast_1d(np.asarray(omega_rad_s, float))
     x = _dof_positions_x(db) * np.cos(direction_rad)
@@ -44,7 +53,7 @@ def excitation_coefficients(db, omega_rad_s, direction_rad: float = 0.0) -> np.n
     k_db = wavenumber(db.omega_rad_s, depth, db.g_m_s2)
     reduced = x_db * np.exp(1j * np.outer(k_db, x))                 # remove travel phase
     grid = np.concatenate([[0.0], db.omega_rad_s])
-    reduced = np.concatenate([np.zeros((1, reduced.shape[1])), reduced])
+    reduced = np.concatenate([static_excitation(db)[None, :], reduced])
     out = np.empty((len(omega), reduced.shape[1]), complex)
     for d in range(reduced.shape[1]):
         out[:, d] = (np.interp(omega, grid, reduced[:, d].real, right=0.0)
@@ -103,19 +112,30 @@ class _HalfCosineRamp:
         return 0.5 * (1.0 - math.cos(math.pi * t_s / self.ramp_s))
 
 
-def excitation_impulse_response(db, tau_s, direction_rad: float = 0.0, gauge_x_m: float = 0.0):
-    """K_e(tau) (n_tau, n_dof) in N per m of elevation per s, for the elevation at ``gauge_x_m``."""
-    omega = np.concatenate([[0.0], db.omega_rad_s])
-    x = excitation_coefficients(db, omega[1:], direction_rad)
+def excitation_impulse_response(db, tau_s, direction_rad: float = 0.0, gauge_x_m: float = 0.0,
+                                d_omega_rad_s: float = 0.002):
+    """K_e(tau) (n_tau, n_dof) in N per m of elevation per s, for the elevation at ``gauge_x_m``.
+
+    The transform is integrated on a fine grid (``d_omega_rad_s``) of the
+    interpolated coefficients, so that ``omega * tau`` is resolved at the
+    largest lags (on the database grid, d omega = 0.05 rad/s, the integrand
+    turns by 1 rad per interval at tau = 20 s).
+    """
+    w_max = float(db.omega_rad_s[-1])
+    omega = np.linspace(0.0, w_max, int(np.ceil(w_max / d_omega_rad_s)) + 1)
+    x = np.empty((len(omega), db.n_dof), complex)
+    x[0] = static_excitation(db)
+    x[1:] = excitation_coefficients(db, omega[1:], direction_rad)
     if gauge_x_m:
-        x = x * np.exp(1j * wavenumber(omega[1:], db.water_depth_m, db.g_m_s2) * gauge_x_m)[:, None]
-    x = np.concatenate([np.zeros((1, x.shape[1])), x])
-    weights = np.empty_like(omega)
-    d = np.diff(omega)
-    weights[0], weights[-1] = d[0] / 2, d[-1] / 2
-    weights[1:-1] = (d[:-1] + d[1:]) / 2
-    phase = np.exp(1j * np.outer(np.asarray(tau_s, float), omega)) * weights
-    return (phase @ x).real / np.pi
+        x[1:] *= np.exp(1j * wavenumber(omega[1:], db.water_depth_m, db.g_m_s2) * gauge_x_m)[:, None]
+    weights = np.full(len(omega), omega[1] - omega[0])
+    weights[0] = weights[-1] = 0.5 * (omega[1] - omega[0])
+    tau = np.asarray(tau_s, float)
+    out = np.empty((len(tau), db.n_dof))
+    for i in range(0, len(tau), 512):           # bounded temporaries
+        phase = np.exp(1j * np.outer(tau[i:i + 512], omega)) * weights
+        out[i:i + 512] = (phase @ x).real / np.pi
+    return out
 
 
 class ElevationExcitation:

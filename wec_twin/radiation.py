@@ -49,7 +49,7 @@ def damping_tail_exponents(omega_rad_s, radiation_damping, n_fit: int = 6, p_min
 
 
 def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
-                       tail_factor: float = 8.0, n_tail: int = 400) -> np.ndarray:
+                       tail_factor: float = 8.0, n_tail: int = 400, d_omega_rad_s: float = 0.002) -> np.ndarray:
     """K(t) = (2/pi) int_0^inf B(omega) cos(omega t) d omega, (n_t, n_dof, n_dof).
 
     Trapezoidal integration over the database frequencies with B(0) = 0
@@ -58,10 +58,20 @@ def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
     :func:`damping_tail_exponents` up to ``tail_factor * omega_max``: cutting
     the integral at omega_max would shift the reconstructed A(omega) by a
     near-constant offset (a few % for surge of a hemisphere, whose damping
-    decays slowly).
+    decays slowly). The database's B(omega) is integrated as the piecewise-linear
+    function through its values, on a grid of ``d_omega_rad_s`` (plain trapezoid on the
+    database grid, d omega = 0.05 rad/s, turns the integrand by 1.5 rad per interval
+    at t = 30 s).
     """
     omega = np.concatenate([[0.0], np.asarray(omega_rad_s, float)])
     damping = np.concatenate([np.zeros((1,) + radiation_damping.shape[1:]), radiation_damping], axis=0)
+    if d_omega_rad_s:
+        # piecewise-linear B(omega) on a fine grid: resolves omega * t at the longest lags
+        fine = np.linspace(0.0, omega[-1], int(np.ceil(omega[-1] / d_omega_rad_s)) + 1)
+        flat = damping.reshape(len(omega), -1)
+        damping = np.stack([np.interp(fine, omega, flat[:, k]) for k in range(flat.shape[1])], axis=1
+                           ).reshape((len(fine),) + damping.shape[1:])
+        omega = fine
     if tail:
         w_max = omega[-1]
         p = damping_tail_exponents(omega_rad_s, radiation_damping)
