@@ -67,6 +67,7 @@ def add_sink_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--serve", action="store_true",
                    help="serve the recording over gRPC and the web viewer (until Ctrl-C)")
     p.add_argument("--web-port", type=int, default=9090, help="web viewer port for --serve (default 9090)")
+    p.add_argument("--grpc-port", type=int, default=None, help="gRPC port for --serve (default 9876)")
     p.add_argument("--config", type=pathlib.Path,
                    help="configuration YAML, used when the bag / topic carries none")
 
@@ -114,7 +115,7 @@ def _connect_sink(rec, args, blueprint) -> str | None:
         rec.save(args.save, default_blueprint=blueprint)
         return None
     if args.serve:
-        url = rec.serve_grpc(default_blueprint=blueprint)
+        url = rec.serve_grpc(grpc_port=args.grpc_port, default_blueprint=blueprint)
         rr.serve_web_viewer(web_port=args.web_port, open_browser=False, connect_to=url)
         return url
     rec.spawn(default_blueprint=blueprint)
