@@ -48,6 +48,6 @@ def generate_launch_description():
              ros_arguments=ros_args),
         Node(package="wec_twin", executable="wave_source", name="wave_source", output="screen",
              parameters=[{"config": config, "real_time_factor": real_time_factor, "rate_hz": rate_hz,
-                          "wait_for_subscribers": 1}],
+                          "wait_for_subscribers": 2}],
              ros_arguments=ros_args),
     ])
