@@ -99,8 +99,10 @@ def _check_stream(rows, wave, rate_hz, rtf, n_expected, gauge, offset=0.0, min_f
     expected = wave.elevation_m(stamps - offset, gauge[0])
     np.testing.assert_allclose(z, expected, rtol=0, atol=1e-12)
     assert np.ptp(z) > 0.1, f"{label}: elevations are not a wave"
-    # configured rate on the wall clock: rate_hz * real_time_factor, +-5 %
-    wall_rate = (n[-1] - n[0]) / (recv[-1] - recv[0])
+    # configured rate on the wall clock: rate_hz * real_time_factor, +-5 %; the least-squares slope of
+    # receipt time against sample index, so that one delayed delivery at either end does not dominate
+    wall_rate = 1.0 / np.polyfit(n, recv, 1)[0]
+    assert (n[-1] - n[0]) / (recv[-1] - recv[0]) == pytest.approx(rate_hz * rtf, rel=0.10), label
     assert wall_rate == pytest.approx(rate_hz * rtf, rel=0.05), f"{label}: {wall_rate:.2f} msg/s"
     return wall_rate
 
