@@ -15,13 +15,25 @@ Defined behaviours
   older than the last value already placed on the grid (``stale``), are
   counted and dropped.
 * Calm water: :meth:`fill_calm` appends still-water values to the grid (the
-  node does this when input has been silent for ``wave_timeout_s``); input
-  that resumes later continues from there.
-* A stamp jumping backwards (bag restarted) resets the twin to rest and
-  restarts the grid at the new stamp.
-* A solver failure (Newton-Raphson not converging, non-finite state) resets
-  the twin to rest at the current time, sets ``status`` to ERROR with the
-  reason and counts it; stepping continues with the next input.
+  node does this when input has been silent for ``wave_timeout_s``); the
+  calm grid counts as the input clock, so input that resumes later continues
+  from there (samples stamped inside the calm stretch are ``out_of_order``,
+  samples more than ``restart_backwards_s`` behind it restart the twin).
+  Status is WARN while on calm water and OK again with the first accepted sample.
+* A stamp jumping backwards (bag restarted), or a run of consistent samples
+  more than ``max_future_s`` ahead (the wave clock jumped forward), resets the
+  twin to rest and restarts the grid at the new stamp (WARN). A lone far-future
+  sample is rejected (``future``).
+* A solver failure (Newton-Raphson not converging, non-finite state) puts the
+  twin in the safe state -- at rest, outputs finite -- for ``failure_hold_s``
+  of simulated time (status ERROR, counted in ``solver_failures``); time keeps
+  advancing on the input grid, the excitation history is kept, and after the
+  hold the twin integrates again from rest (status WARN "recovered" after the
+  first good step, OK once the input grid moves on).
+* :meth:`take_status` returns the worst status since its previous call (what the
+  node reports at 1 Hz), so a short ERROR between two reports is not lost.
+* The PTO damping of the configuration is checked like a run-time command; an
+  unusable value is a :class:`~wec_twin.config.ConfigError` naming the key.
 """
 from __future__ import annotations
 
@@ -30,7 +42,9 @@ import time
 
 import numpy as np
 
+from .config import ConfigError
 from .integrators import ConvergenceError
+from .pto import PtoDamperError
 from .simulation import Twin
 from .wave_input import ElevationResampler, WaveInputFilter
 
@@ -40,16 +54,27 @@ OK, WARN, ERROR = 0, 1, 2
 class TwinRuntime:
     """A :class:`~wec_twin.simulation.Twin` fed by timestamped elevation samples."""
 
-    def __init__(self, config, db=None, max_gap_s: float = 0.5, max_abs_elevation_m: float = 30.0):
+    def __init__(self, config, db=None, max_gap_s: float = 0.5, max_abs_elevation_m: float = 30.0,
+                 max_future_s: float = 60.0, failure_hold_s: float = 1.0):
         self.config = config
-        self.twin = Twin(config, db, excitation="elevation")
+        try:
+            self.twin = Twin(config, db, excitation="elevation")
+            limit = self.twin.model.max_stable_pto_damping()
+            self.twin.model.pto.set_damping(self.twin.model.pto.damping_n_m_s, max_n_m_s=limit)
+        except PtoDamperError as exc:
+            where = f" in {config.path}" if config.path else ""
+            raise ConfigError(f"'floats[*].pto_damping_n_m_s' refused: {exc}{where}") from None
         self.dt_s = self.twin.dt_s
         self.latency_s = self.twin.latency_s
         self.max_gap_s = float(max_gap_s)
-        self.filter = WaveInputFilter(max_abs_elevation_m=max_abs_elevation_m)
+        self.filter = WaveInputFilter(max_abs_elevation_m=max_abs_elevation_m, max_future_s=max_future_s)
         self._new_grid(None)
         self.status = OK
         self.status_message = "waiting for wave input"
+        self._latched = (OK, "")
+        self.calm = False
+        self.failure_hold_steps = max(1, int(round(float(failure_hold_s) / self.dt_s)))
+        self._hold_left = 0
         self.solver_failures = 0
         self.calm_steps = 0
         self.stale_samples = 0
@@ -75,8 +100,9 @@ class TwinRuntime:
             self.twin.reset_to_rest()
             self._new_grid(None)
             self.filter.last_t_s = t_s
+            self._hold_left = 0
             verdict.accepted = True
-            self.status, self.status_message = WARN, f"wave clock jumped back to t = {t_s:.3f} s: twin reset"
+            self._set(WARN, f"wave clock jumped to t = {t_s:.3f} s: twin reset to rest")
         if not verdict.accepted:
             return verdict.reason
         last = self.resampler.last_sample_time_s
@@ -84,8 +110,30 @@ class TwinRuntime:
             self.stale_samples += 1
             return "stale"
         self.pending.extend(self.resampler.add(t_s, elevation_m))
+        if self.calm:
+            self.calm = False
+            if self.status == WARN and self.status_message.startswith("no wave input"):
+                self._set(OK, "running: wave input resumed")
         self._maybe_prime()
         return ""
+
+    def _set(self, level: int, message: str) -> None:
+        self.status, self.status_message = level, message
+        if level >= self._latched[0]:
+            self._latched = (level, message)
+
+    def take_status(self):
+        """(level, message): the worst status since the previous call (or the current one)."""
+        latched, self._latched = self._latched, (OK, "")
+        if latched[0] > self.status:
+            return latched
+        return self.status, self.status_message
+
+    def note_calm(self, message: str) -> None:
+        """Mark the twin as running on calm water (WARN unless an ERROR is being held)."""
+        self.calm = True
+        if self.status != ERROR:
+            self._set(WARN, message)
 
     def fill_calm(self, n_steps: int) -> None:
         """Append ``n_steps`` still-water grid values (no input arriving)."""
@@ -96,7 +144,12 @@ class TwinRuntime:
         start = self.resampler.next_index
         self.pending.extend([0.0] * n_steps)
         self.resampler.next_index = start + n_steps
-        self.resampler._last = (self.resampler.grid_time(start + n_steps - 1), 0.0)
+        t_last = self.resampler.grid_time(start + n_steps - 1)
+        self.resampler._last = (t_last, 0.0)
+        # the calm grid is the input clock now (see the module docstring)
+        if self.filter.last_t_s is None or self.filter.last_t_s < t_last:
+            self.filter.last_t_s = t_last
+        self.calm = True
         self.calm_steps += n_steps
         self._maybe_prime()
 
@@ -107,7 +160,7 @@ class TwinRuntime:
         self.twin.prime(np.asarray(values), t0_s=self.resampler.t0_s)
         self.primed = True
         if self.status_message == "waiting for wave input":
-            self.status, self.status_message = OK, "running"
+            self._set(OK, "running")
 
     # ---- stepping ---------------------------------------------------------------
     @property
@@ -131,28 +184,58 @@ class TwinRuntime:
             return False
         elevation = self.pending.popleft()
         t0 = time.perf_counter()
+        tw = self.twin
+        if self._hold_left > 0:
+            # safe state after a solver failure: at rest, time follows the input grid
+            tw.elevation_excitation.push(elevation)
+            self._hold_at_rest(tw.t_s + self.dt_s)
+            self._hold_left -= 1
+            self._count_step(t0)
+            return True
+        t_before = tw.t_s
         try:
-            info = self.twin.step(elevation)
-            if not (np.all(np.isfinite(self.twin.integrator.q)) and np.all(np.isfinite(self.twin.integrator.qd))
-                    and np.all(np.isfinite(self.twin.integrator.lam))):
+            info = tw.step(elevation)
+            integ = tw.integrator
+            if not (np.all(np.isfinite(integ.q)) and np.all(np.isfinite(integ.qd))
+                    and np.all(np.isfinite(integ.lam))):
                 raise FloatingPointError("non-finite state")
         except (ConvergenceError, FloatingPointError, np.linalg.LinAlgError) as exc:
             self.solver_failures += 1
-            self.status, self.status_message = ERROR, f"solver failure at t = {self.twin.t_s:.3f} s: {exc}; " \
-                                                      f"twin held at rest"
-            self.twin.reset_to_rest()
-            self.step_time_s.append(time.perf_counter() - t0)
-            self.steps += 1
+            t_fail = t_before + self.dt_s
+            self._set(ERROR, f"solver failure at t = {t_fail:.3f} s: {exc}; twin held at rest for "
+                             f"{self.failure_hold_steps * self.dt_s:g} s")
+            # Twin.step pushed the elevation before the integrator failed (or the state
+            # went non-finite after it advanced): restore the grid-aligned time t_before + dt
+            self._hold_at_rest(t_fail, advanced=(tw.integrator.t_s != t_before))
+            self._hold_left = self.failure_hold_steps - 1
+            self._count_step(t0)
             return True
-        self.step_time_s.append(time.perf_counter() - t0)
-        self.steps += 1
+        self._count_step(t0)
         self.last_newton_iterations = info.newton_iterations
         self.last_position_residual_m = info.position_residual_m
         self.last_velocity_residual_m_s = info.velocity_residual_m_s
         self.max_position_residual_m = max(self.max_position_residual_m, info.position_residual_m)
         if self.status == ERROR and self.status_message.startswith("solver failure"):
-            self.status, self.status_message = WARN, "recovered after a solver failure"
+            self._set(WARN, f"recovered at t = {tw.t_s:.3f} s after a solver failure")
         return True
+
+    def _hold_at_rest(self, t_s: float, advanced: bool = False) -> None:
+        """Twin at rest at ``t_s`` with the excitation history kept (one grid step done)."""
+        tw = self.twin
+        integ = tw.integrator
+        zero = np.zeros(tw.model.n_coords)
+        tw.radiation.reset()
+        force = np.array(tw.elevation_excitation.force())
+        if not np.all(np.isfinite(force)):
+            force = zero
+        integ.initialize(t_s, tw.model.q_rest, zero, force)
+        tw.radiation.push(zero)
+        if not advanced:
+            tw.step_count += 1
+
+    def _count_step(self, t0) -> None:
+        self.step_time_s.append(time.perf_counter() - t0)
+        self.steps += 1
 
     def set_pto_damping(self, damping_n_m_s) -> None:
         """Change B_PTO per hinge at run time (raises PtoDamperError with a reason if refused)."""

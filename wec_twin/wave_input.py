@@ -12,13 +12,19 @@ Defined behaviour for bad input (:class:`WaveInputFilter`):
 * NaN / Inf / ``|eta| > max_abs_elevation_m``: sample rejected.
 * stamp not after the previous accepted one (out of order, duplicate):
   sample rejected.
-* stamp more than ``max_future_s`` ahead of the previous one: treated as a
-  clock jump (see below).
+* stamp more than ``max_future_s`` ahead of the previous one: rejected
+  (``future``) -- a lone glitch must not drag the grid forward. If
+  ``future_confirm_samples`` consecutive samples are all that far ahead and
+  consistent with each other (increasing, at most
+  ``future_confirm_window_s`` apart), the wave clock really jumped forward: the last
+  one is reported as a restart.
 * a gap longer than ``max_gap_s`` between accepted samples: the grid values
-  inside the gap are calm water (0 m), with a linear blend over one sample
-  period at either end; shorter gaps are bridged linearly.
+  inside the gap are calm water (0 m) and the grid resumes at the new sample's
+  value; shorter gaps are bridged linearly.
 * stamp jumping backwards by more than ``restart_backwards_s`` (a bag
-  restarted): reported as a restart; the caller resets the twin.
+  restarted): a lone such sample is rejected (``out_of_order``); a run of
+  ``future_confirm_samples`` consistent ones is reported as a restart (the
+  caller resets the twin).
 """
 from __future__ import annotations
 
@@ -84,10 +90,14 @@ class WaveInputFilter:
     """Accept or reject elevation samples, with counters for diagnostics."""
 
     def __init__(self, max_abs_elevation_m: float = 30.0, restart_backwards_s: float = 5.0,
-                 max_future_s: float = 3600.0):
+                 max_future_s: float = 60.0, future_confirm_samples: int = 5,
+                 future_confirm_window_s: float = 5.0):
         self.max_abs_elevation_m = float(max_abs_elevation_m)
         self.restart_backwards_s = float(restart_backwards_s)
         self.max_future_s = float(max_future_s)
+        self.future_confirm_samples = int(future_confirm_samples)
+        self.future_confirm_window_s = float(future_confirm_window_s)
+        self._future_run = (0, None, None)   # consecutive far-jump samples: (count, last t, direction)
         self.last_t_s = None
         self.counts = {"accepted": 0, "non_finite": 0, "absurd": 0, "out_of_order": 0, "duplicate": 0,
                        "restart": 0, "future": 0}
@@ -101,16 +111,29 @@ class WaveInputFilter:
             if t_s == self.last_t_s:
                 return self._reject("duplicate")
             if t_s < self.last_t_s - self.restart_backwards_s:
-                self.counts["restart"] += 1
-                self.last_t_s = t_s
-                return SampleVerdict(False, "restart")
+                return self._jump(t_s, "backwards", "out_of_order")
             if t_s < self.last_t_s:
                 return self._reject("out_of_order")
             if t_s > self.last_t_s + self.max_future_s:
-                return self._reject("future")
+                return self._jump(t_s, "forward", "future")
+        self._future_run = (0, None, None)
         self.last_t_s = t_s
         self.counts["accepted"] += 1
         return SampleVerdict(True)
+
+    def _jump(self, t_s: float, direction: str, reason: str) -> SampleVerdict:
+        """A sample far from the current clock: rejected, unless enough consistent ones follow."""
+        n, t_prev, d_prev = self._future_run
+        consistent = (d_prev == direction and t_prev is not None
+                      and 0.0 < t_s - t_prev <= self.future_confirm_window_s)
+        n = n + 1 if consistent else 1
+        if n >= self.future_confirm_samples:
+            self._future_run = (0, None, None)
+            self.counts["restart"] += 1
+            self.last_t_s = t_s
+            return SampleVerdict(False, "restart")
+        self._future_run = (n, t_s, direction)
+        return self._reject(reason)
 
     def _reject(self, reason: str) -> SampleVerdict:
         self.counts[reason] += 1

@@ -23,6 +23,8 @@ Pacing (``mode``):
 ``realtime``  advance ``real_time_factor`` simulated seconds per wall second, as
               far as the received wave data allows; if no wave sample arrives for
               ``wave_timeout_s`` (wall), continue on calm water (WARN diagnostic).
+              When input resumes, the twin catches up (faster than real time) to
+              the usual latency behind the newest sample; status OK again.
 ``lockstep``  advance exactly as far as the received wave data allows, as fast as
               possible (replay); no calm water.
 The state lags the newest wave sample by the excitation impulse response's
@@ -38,6 +40,7 @@ import numpy as np
 
 NODE_NAME = "simulator"
 MODES = ("realtime", "lockstep")
+CATCH_UP_STEPS = 500        # realtime: most steps per timer tick when catching up after calm water
 
 
 class StartupError(Exception):
@@ -178,6 +181,7 @@ class SimulatorNode(_Node):
         self._wrong_frame = 0
         self._last_logged = {}
         self._damping_refused = 0
+        self._catch_up = False
         self._t_start = time.monotonic()
 
         period = min(0.01, max(0.001, dt / self.real_time_factor)) if self.mode == "realtime" else 0.002
@@ -221,7 +225,15 @@ class SimulatorNode(_Node):
                                           f"rejected (expected 'world')")
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        restarts = self.runtime.restarts
+        was_calm = self.runtime.calm
         reason = self.runtime.add_sample(t, float(msg.point.z))
+        if was_calm and not reason:
+            self._catch_up = True
+        if self.runtime.restarts != restarts:
+            # the wave clock jumped: pace from the new time (else a forward jump stalls realtime mode)
+            self._wall_anchor = None
+            self.get_logger().warning(self.runtime.status_message)
         if reason:
             self._rejected[reason] = self._rejected.get(reason, 0) + 1
             self._throttled_warn(reason, f"wave/elevation sample at t = {t:.3f} s rejected: {reason}")
@@ -257,6 +269,18 @@ class SimulatorNode(_Node):
             self._wall_anchor = (now, rt.sim_time_s)
         target = self._wall_anchor[1] + (now - self._wall_anchor[0]) * self.real_time_factor
         due = int(math.floor((target - rt.sim_time_s) / rt.dt_s + 1e-9))
+        if self._catch_up and not silent:
+            # input resumed after calm water: the calm stretch started only when the look-ahead
+            # ran out, so the new samples are one latency further ahead than usual. Step the
+            # excess now (at most CATCH_UP_STEPS per tick) instead of lagging by it for ever.
+            extra = rt.steps_available - max(due, 0)
+            if extra <= CATCH_UP_STEPS:
+                self._catch_up = False
+            if extra > 0:
+                due = max(due, 0) + min(extra, CATCH_UP_STEPS)
+                self._wall_anchor = (now, rt.sim_time_s + due * rt.dt_s)
+                self._advance(due)
+                return
         if due <= 0:
             return
         if rt.steps_available < due:
@@ -274,13 +298,13 @@ class SimulatorNode(_Node):
                 self._overruns += 1
 
     def _calm_note(self):
-        rt = self.runtime
-        if rt.status != 2:
-            rt.status = 1
-            rt.status_message = f"no wave input for > {self.wave_timeout_s:g} s: running on calm water"
+        if not self.runtime.calm:
+            self.get_logger().warning(f"no wave input for > {self.wave_timeout_s:g} s: running on calm water")
+        self.runtime.note_calm(f"no wave input for > {self.wave_timeout_s:g} s: running on calm water")
 
     def _advance(self, n_steps):
         rt = self.runtime
+        failures = rt.solver_failures
         for _ in range(n_steps):
             t0 = time.perf_counter()
             if not rt.step():
@@ -288,6 +312,11 @@ class SimulatorNode(_Node):
             if rt.twin.step_count % self.publish_every == 0:
                 self._publish_state()
                 self._latency_s.append(time.perf_counter() - t0)
+        if rt.solver_failures != failures:
+            now = time.monotonic()
+            if now - self._last_logged.get("solver", -1e9) >= 5.0:
+                self._last_logged["solver"] = now
+                self.get_logger().error(f"{rt.status_message} ({rt.solver_failures} failure(s) so far)")
 
     def _publish_state(self):
         tw = self.runtime.twin
@@ -360,8 +389,10 @@ class SimulatorNode(_Node):
         }
         for reason, n in sorted(self._rejected.items()):
             values[f"wave_samples_rejected_{reason}"] = str(n)
-        status = DiagnosticStatus(level=bytes([rt.status]), name="wec_twin simulator", hardware_id=self.config.name,
-                                  message=rt.status_message,
+        level, message = rt.take_status()          # worst since the last report
+        values["status_message"] = message
+        status = DiagnosticStatus(level=bytes([level]), name="wec_twin simulator", hardware_id=self.config.name,
+                                  message=message,
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         arr = self._msg["DiagnosticArray"]()
         arr.header.stamp = self.get_clock().now().to_msg()
