@@ -214,7 +214,8 @@ class WaveSourceNode(_Node):
         self._last_wait_log = self.t_wait_start
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.real_time_factor > 0:
-            period = min(0.05, 1.0 / (self.rate_hz * self.real_time_factor))
+            # at most 1 kHz of timer ticks: faster sample rates go out in batches (due count from elapsed time)
+            period = max(0.001, min(0.05, 1.0 / (self.rate_hz * self.real_time_factor)))
         else:
             period = 0.001
         self.timer = self.create_timer(period, self._tick, clock=steady)
