@@ -100,7 +100,7 @@ def main():
                               stdout=subprocess.PIPE, text=True)
         rx.stdout.readline()
         p = subprocess.run([sys.executable, "-m", "wec_twin.nodes.player_node", str(d / "b"),
-                            "--rate", str(a.rate), "--delay", "1.5",
+                            "--rate", str(a.rate), "--wait-for-subscribers", "--delay", "0.5",
                             *([] if a.no_realtime else ["--realtime"])], env=env,
                            capture_output=True, text=True)
         print(p.stdout.strip())

@@ -41,7 +41,7 @@ def test_sigkill_then_recover_loses_at_most_one_flush(tmp_path, ros_env, python_
     except BagError as exc:
         assert "recover" in str(exc)
 
-    rc = subprocess.run([sys.executable, "-m", "wec_twin.bag_recover", str(bag)],
+    rc = subprocess.run([sys.executable, "-m", "wec_twin.cli", "bag", "recover", str(bag)],
                         env=ros_env, capture_output=True, text=True, timeout=60)
     assert rc.returncode == 0, rc.stdout + rc.stderr
     b = open_bag(bag)

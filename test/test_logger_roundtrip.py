@@ -19,7 +19,7 @@ RATES = {"/joint_states": 200, "/hinge_1/wrench": 200, "/wave/elevation": 100,
          "/diagnostics": 2}
 
 
-def _record(tmp_path, ros_env, python_exe, name, *params, duration_s=4.0):
+def _record(tmp_path, ros_env, python_exe, name, *params, duration_s=4.0, sig=signal.SIGINT):
     out = tmp_path / "bags"
     log = tmp_path / f"{name}.log"
     logger = start_logger(ros_env, python_exe, out, name, *params, log_path=log)
@@ -30,7 +30,7 @@ def _record(tmp_path, ros_env, python_exe, name, *params, duration_s=4.0):
         read_json_line(pub, "ready", 40)
         published = read_json_line(pub, "counts", duration_s + 30)["counts"]
         time.sleep(1.0)                        # last samples in flight
-        rc = stop(logger, signal.SIGINT)
+        rc = stop(logger, sig)
         assert rc == 0, log.read_text()
     finally:
         kill_all(pub, logger)
@@ -80,10 +80,10 @@ def test_record_sigint_read_back_everything(tmp_path, ros_env, python_exe):
         (published["/joint_states"] - 1) / RATES["/joint_states"], abs=0.5)
 
 
-def test_split_bag_reads_back(tmp_path, ros_env, python_exe):
+def test_split_bag_reads_back_after_sigterm(tmp_path, ros_env, python_exe):
     bag, published, log = _record(tmp_path, ros_env, python_exe, "split",
                                   "max_file_duration_s:=1.0", "compression:=lz4",
-                                  duration_s=3.5)
+                                  duration_s=3.5, sig=signal.SIGTERM)
     b = open_bag(bag)
     assert len(b.files) >= 3, b.files
     assert b.verify_counts() == []

@@ -36,9 +36,10 @@ def _play(tmp_path, ros_env, python_exe, bag_path, *args, expect):
     player = None
     try:
         read_json_line(rx, "ready", 30)
-        player = subprocess.Popen([python_exe, "-m", "wec_twin.nodes.player_node",
-                                   str(bag_path), "--delay", "1.5", *args], env=ros_env,
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        player = subprocess.Popen(
+            [python_exe, "-m", "wec_twin.nodes.player_node", str(bag_path),
+             "--wait-for-subscribers", "30", "--delay", "0.5", *args],
+            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         out, err = player.communicate(timeout=60)
         assert player.returncode == 0, err
         got = read_json_line(rx, "got", 40)["got"]

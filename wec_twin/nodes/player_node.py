@@ -1,7 +1,8 @@
 """player: publish a recorded bag's messages with their original timing.
 
     ros2 run wec_twin player BAG [--rate R] [--loop] [--topics T ...] [--clock [HZ]]
-                                 [--start-offset S] [--delay S] [--realtime [PRIO]]
+                                 [--start-offset S] [--delay S] [--wait-for-subscribers [T]]
+                                 [--realtime [PRIO]]
     python -m wec_twin.nodes.player_node BAG ...
 
 Messages are published as recorded (raw CDR, no deserialisation) on their
@@ -71,6 +72,10 @@ def parse_args(argv):
                     help="skip the first S seconds of the bag")
     ap.add_argument("--delay", type=float, default=1.0, metavar="S",
                     help="wait S seconds after creating publishers (discovery) before playing")
+    ap.add_argument("--wait-for-subscribers", type=float, nargs="?", const=30.0, default=None,
+                    metavar="TIMEOUT_S",
+                    help="before playing, wait (up to TIMEOUT_S, default 30) until every "
+                         "publisher has a matched subscriber")
     ap.add_argument("--realtime", type=int, nargs="?", const=10, default=None, metavar="PRIO",
                     help="run the timing thread SCHED_FIFO at PRIO (default 10) for sub-ms "
                          "timing on a loaded machine (needs CAP_SYS_NICE; warns otherwise)")
@@ -209,6 +214,15 @@ def main(argv=None):
     signal.signal(signal.SIGTERM, on_signal)
     rc = 0
     try:
+        if args.wait_for_subscribers is not None:
+            t_end = time.monotonic() + args.wait_for_subscribers
+            while not player.stopped and time.monotonic() < t_end and any(
+                    p.get_subscription_count() < 1 for p in player.publishers.values()):
+                time.sleep(0.01)
+            missing = [n for n, p in player.publishers.items() if p.get_subscription_count() < 1]
+            if missing:
+                node.get_logger().warn(f"no subscriber on {', '.join(missing)} after "
+                                       f"{args.wait_for_subscribers} s; playing anyway")
         t_end = time.monotonic() + args.delay
         while time.monotonic() < t_end and not player.stopped:
             time.sleep(0.01)
