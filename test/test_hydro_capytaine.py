@@ -113,3 +113,16 @@ def test_capytaine_missing_dof_and_infinite_frequency(single_dataset, tmp_path):
     path.write_bytes(path.read_bytes()[:500])
     with pytest.raises(HydroDatabaseError, match=r"noinf\.nc.*truncated or corrupt"):
         load_capytaine(path)
+
+
+@pytest.mark.parametrize("n_theta", [5, 8, 14])
+def test_hemisphere_mesh_geometry(n_theta):
+    """Hull below z = 0 with the right area; the lid covers the waterplane (irregular frequencies)."""
+    body = hemisphere_body("f", R, (4.0, -2.0, 0.0), n_theta=n_theta, lid=True)
+    v = body.mesh.vertices
+    assert v[:, 2].max() <= 1e-12 and v[:, 2].min() == pytest.approx(-R)
+    assert np.hypot(v[:, 0] - 4.0, v[:, 1] + 2.0).max() == pytest.approx(R)
+    assert body.mesh.faces_areas.sum() == pytest.approx(2 * math.pi * R ** 2, rel=0.03)
+    assert body.lid_mesh.faces_areas.sum() == pytest.approx(math.pi * R ** 2, rel=0.05)
+    assert np.all(body.lid_mesh.vertices[:, 2] < 0)
+    assert sorted(body.dofs) == ["Heave", "Pitch", "Surge"]

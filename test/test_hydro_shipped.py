@@ -94,3 +94,22 @@ def test_hydro_info_refuses_bad_file(tmp_path, capsys):
     bad.write_bytes(b"not a netcdf file")
     assert hydro_main(["hydro", "info", str(bad)]) == 2
     assert "bad.nc" in capsys.readouterr().err
+
+
+def test_hydro_build_converts_wamit_files(tmp_path, capsys):
+    """`hydro build --wamit PREFIX CONFIG` writes a NetCDF equal to the database the files came from."""
+    from wec_twin.wamit_io import save_wamit
+    _, db = _config_and_db("two_floats")
+    save_wamit(db, tmp_path / "wamit" / "two")
+    out = tmp_path / "two.nc"
+    assert hydro_main(["hydro", "build", "--wamit", str(tmp_path / "wamit" / "two"),
+                       str(CONFIG_DIR / "two_floats.yaml"), "-o", str(out)]) == 0
+    back = load_netcdf(out)
+    for name in ("added_mass", "radiation_damping", "added_mass_inf", "froude_krylov", "diffraction",
+                 "hydrostatic_stiffness"):
+        a, b = getattr(db, name), getattr(back, name)
+        assert np.max(np.abs(a - b)) <= 1e-6 * np.max(np.abs(a)), name
+    # bodies of another configuration are refused
+    assert hydro_main(["hydro", "build", "--wamit", str(tmp_path / "wamit" / "two"),
+                       str(CONFIG_DIR / "single_float.yaml"), "-o", str(tmp_path / "x.nc")]) == 2
+    assert "2 bodies, but 1 body name(s)" in capsys.readouterr().err

@@ -37,7 +37,8 @@ from wec_twin.hydro_database import DOF_SUFFIXES, HydroDatabase, HydroDatabaseEr
 _CAPYTAINE_REQUIRED = ("added_mass", "radiation_damping")
 
 
-def _open(source):
+def open_capytaine_dataset(source):
+    """(dataset, where) from a path or an in-memory Dataset; HydroDatabaseError if unreadable."""
     import xarray as xr
 
     if isinstance(source, xr.Dataset):
@@ -217,6 +218,6 @@ def from_capytaine_dataset(ds, *, source: str = "<capytaine dataset>", body_name
 
 def load_capytaine(path_or_dataset, **kwargs) -> HydroDatabase:
     """Load a Capytaine NetCDF file (or Dataset); keyword arguments as :func:`from_capytaine_dataset`."""
-    ds, where = _open(path_or_dataset)
+    ds, where = open_capytaine_dataset(path_or_dataset)
     kwargs.setdefault("source", where)
     return from_capytaine_dataset(ds, **kwargs)

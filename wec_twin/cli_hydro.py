@@ -59,10 +59,18 @@ def _cmd_build(args) -> int:
         db = load_wamit(args.wamit, names, centres, env.rho_kg_m3, env.g_m_s2, args.ulen,
                         water_depth_m=env.water_depth_m, body_radii_m=radii)
     elif args.capytaine:
-        from wec_twin.capytaine_io import load_capytaine
-        db = load_capytaine(args.capytaine, body_names=names, body_radii_m=radii,
-                            body_centres_m=centres if len(names) == 1 else None,
-                            hydrostatic_stiffness=None)
+        from wec_twin.capytaine_io import open_capytaine_dataset, from_capytaine_dataset
+        from wec_twin.hydro_generate import hemisphere_hydrostatics
+        ds, where = open_capytaine_dataset(args.capytaine)
+        hydrostatics = None
+        if "hydrostatic_stiffness" not in ds.variables:   # exact hemisphere values, as the generator uses
+            hydrostatics = np.zeros((3 * len(names), 3 * len(names)))
+            for i, r in enumerate(radii):
+                hydrostatics[3 * i:3 * i + 3, 3 * i:3 * i + 3] = hemisphere_hydrostatics(
+                    r, env.rho_kg_m3, env.g_m_s2)
+        db = from_capytaine_dataset(ds, source=where, body_names=names, body_radii_m=radii,
+                                    body_centres_m=centres if len(names) == 1 else None,
+                                    hydrostatic_stiffness=hydrostatics)
     else:
         omega = np.linspace(args.omega_min, args.omega_max, args.n_omega)
         res = args.mesh_resolution or DEFAULT_MESH_RESOLUTION

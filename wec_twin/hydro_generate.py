@@ -7,7 +7,8 @@ configuration (``centre_m`` gives x and z; the optional per-float key
 from a meridian profile revolved about the vertical axis
 (``capytaine.RotationSymmetricMesh.from_profile_points``): ``n_theta`` panels
 along the quarter meridian and ``3 n_theta`` around. An interior lid at
-z = -0.01 R (``Mesh.generate_lid``) removes irregular frequencies.
+z = -0.01 R (a polar disk of ``ceil(n_theta/2) x 3 n_theta`` panels covering the
+waterplane, half the hull's radial resolution) removes irregular frequencies.
 
 BEM problem: all floats joined into ONE Capytaine multibody (full
 hydrodynamic coupling including the body-to-body terms), in the configured
@@ -102,7 +103,15 @@ def hemisphere_body(name: str, radius_m: float, centre_xyz_m, n_theta: int = DEF
     profile = np.stack([radius_m * np.sin(theta), np.zeros_like(theta), -radius_m * np.cos(theta)], axis=1)
     mesh = cpt.RotationSymmetricMesh.from_profile_points(profile, n=3 * n_theta).merged()
     mesh = mesh.translated(centre)
-    lid_mesh = mesh.generate_lid(z=centre[2] - LID_DEPTH_FRACTION * radius_m) if lid else None
+    lid_mesh = None
+    if lid:
+        # A polar disk matching the hull's panels, just inside the faceted hull at the lid depth.
+        # (Mesh.generate_lid clips a rectangular grid to the waterline and leaves 20-30 % of the
+        # waterplane uncovered at these resolutions, which lets irregular frequencies through.)
+        depth = LID_DEPTH_FRACTION * radius_m
+        lid_radius = math.sqrt(radius_m ** 2 - depth ** 2) * math.cos(math.pi / (3 * n_theta))
+        lid_mesh = cpt.mesh_disk(radius=lid_radius, center=(centre[0], centre[1], centre[2] - depth),
+                                 normal=(0.0, 0.0, -1.0), resolution=(max(2, (n_theta + 1) // 2), 3 * n_theta))
     return cpt.FloatingBody(mesh=mesh, lid_mesh=lid_mesh,
                             dofs=cpt.rigid_body_dofs(only=list(DOFS), rotation_center=centre),
                             name=name)

@@ -81,6 +81,15 @@ def _dof_index(mode_number: int, n_bodies: int):
     return 3 * body + _MODES.index(m)
 
 
+def _check_body_count(path, rows, cols, n_bodies: int) -> None:
+    """Refuse files whose mode numbers imply another number of bodies than configured."""
+    top = max(int(vals[c]) for _lineno, vals in rows for c in cols)
+    n_file = (top - 1) // 6 + 1
+    if n_file != n_bodies:
+        raise HydroDatabaseError(f"{path}: mode numbers go up to {top}, i.e. {n_file} bodies, but "
+                                 f"{n_bodies} body name(s) were given")
+
+
 def _kind(mode_number: int) -> int:
     return _ROT[(int(mode_number) - 1) % 6 + 1]
 
@@ -114,6 +123,7 @@ def read_wamit_1(path, n_bodies: int, rho_kg_m3: float, ulen_m: float = 1.0, *,
         raise ValueError(f"ij_order must be 'force_motion' or 'motion_force', got {ij_order!r}")
     nd = 3 * n_bodies
     rows = _read_rows(path, 4, ".1 (added mass / damping)")
+    _check_body_count(path, rows, (1, 2), n_bodies)
     regular, limits = {}, {}
     for lineno, vals in rows:
         omega = _omega_from_column(vals[0], period_kind)
@@ -166,6 +176,7 @@ def read_wamit_3(path, n_bodies: int, rho_kg_m3: float, g_m_s2: float, ulen_m: f
     path = pathlib.Path(path)
     nd = 3 * n_bodies
     rows = _read_rows(path, 7, "excitation")
+    _check_body_count(path, rows, (2,), n_bodies)
     data = {}
     for lineno, vals in rows:
         omega = _omega_from_column(vals[0], period_kind)
@@ -200,7 +211,9 @@ def read_wamit_hst(path, n_bodies: int, rho_kg_m3: float, g_m_s2: float, ulen_m:
     path = pathlib.Path(path)
     nd = 3 * n_bodies
     c = np.zeros((nd, nd))
-    for _lineno, vals in _read_rows(path, 3, ".hst (hydrostatics)"):
+    rows = _read_rows(path, 3, ".hst (hydrostatics)")
+    _check_body_count(path, rows, (0, 1), n_bodies)
+    for _lineno, vals in rows:
         i, j = int(vals[0]), int(vals[1])
         a, b = _dof_index(i, n_bodies), _dof_index(j, n_bodies)
         if a is None or b is None:
