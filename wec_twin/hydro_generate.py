@@ -105,11 +105,14 @@ def hemisphere_body(name: str, radius_m: float, centre_xyz_m, n_theta: int = DEF
     mesh = mesh.translated(centre)
     lid_mesh = None
     if lid:
-        # A polar disk matching the hull's panels, just inside the faceted hull at the lid depth.
+        # A polar disk matching the hull's panels, its rim on the faceted hull at the lid depth.
         # (Mesh.generate_lid clips a rectangular grid to the waterline and leaves 20-30 % of the
         # waterplane uncovered at these resolutions, which lets irregular frequencies through.)
         depth = LID_DEPTH_FRACTION * radius_m
-        lid_radius = math.sqrt(radius_m ** 2 - depth ** 2) * math.cos(math.pi / (3 * n_theta))
+        # rim on the hull's first meridian edge (from (R, 0) to (R cos d, -R sin d)) at z = -depth;
+        # the disk's rim vertices sit at the same azimuths as the hull's meridians.
+        dth = math.pi / 2.0 / n_theta
+        lid_radius = radius_m - radius_m * (1.0 - math.cos(dth)) * depth / (radius_m * math.sin(dth))
         lid_mesh = cpt.mesh_disk(radius=lid_radius, center=(centre[0], centre[1], centre[2] - depth),
                                  normal=(0.0, 0.0, -1.0), resolution=(max(2, (n_theta + 1) // 2), 3 * n_theta))
     return cpt.FloatingBody(mesh=mesh, lid_mesh=lid_mesh,
