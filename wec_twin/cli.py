@@ -197,11 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_hydro_subparser(sub)
     from .bag_recover import add_bag_subparser
     add_bag_subparser(sub)
-    try:
-        from .regress import add_regress_subparser
-        add_regress_subparser(sub)
-    except ImportError:
-        pass
+    from .regress import add_regress_subparser
+    add_regress_subparser(sub)
     from .cli_view import add_view_subparser
     add_view_subparser(sub)
     return parser

@@ -90,9 +90,13 @@ class TwinConfig:
         return len(self.floats)
 
     def to_yaml(self) -> str:
-        """The configuration as YAML with the database path made absolute (stored in bags)."""
+        """The configuration as YAML (stored in bags): database path made absolute, with its SHA-256."""
+        import hashlib
+
         data = copy.deepcopy(self.raw)
         data["hydro_database"] = str(self.hydro_database_path)
+        if self.hydro_database_path.is_file():
+            data["hydro_database_sha256"] = hashlib.sha256(self.hydro_database_path.read_bytes()).hexdigest()
         return yaml.safe_dump(data, sort_keys=False)
 
     def with_overrides(self, **sections) -> "TwinConfig":

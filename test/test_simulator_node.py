@@ -1,0 +1,207 @@
+"""The simulator node as a separate process over DDS, read like monitoring software would.
+
+wave_source -> simulator run as their own processes; two independent
+subscriber processes (test/output_probe.py) read the outputs, one with a
+default reliable QoS and one best effort. Checks: the documented names, frames
+and units; the configured rate; values equal to the headless run of the same
+wave record (``run_batch(..., excitation='elevation', elevation_sample_rate_hz=50)``)
+to 1e-12; diagnostics; PTO commands; bad start-up input.
+"""
+import json
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import CONFIG_DIR
+from wec_twin.config import load_config
+from wec_twin.simulation import run_batch
+
+PROBE = pathlib.Path(__file__).with_name("output_probe.py")
+HALF_WIDTH_S = 5.0
+SIM_END_S = 12.0
+RTF = 4.0
+
+
+def stop(proc, timeout=10.0):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def node(module, env, log, **params):
+    args = [sys.executable, "-m", f"wec_twin.nodes.{module}", "--ros-args"]
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    return subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
+
+
+def write_config(tmp_path, name="single_float.yaml"):
+    cfg = yaml.safe_load((CONFIG_DIR / name).read_text())
+    cfg["hydro_database"] = str((CONFIG_DIR / cfg["hydro_database"]).resolve())
+    cfg["excitation"] = {"impulse_response_half_width_s": HALF_WIDTH_S}
+    cfg["wave"] = {"type": "regular", "height_m": 2.0, "omega_rad_s": 1.0, "ramp_s": 5.0, "gauge_x_m": 0.0}
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+@pytest.fixture(scope="module")
+def live_run(tmp_path_factory, ros_env):
+    tmp = tmp_path_factory.mktemp("sim")
+    cfg_path = write_config(tmp)
+    logs = {k: open(tmp / f"{k}.log", "w") for k in ("sim", "wave", "probe_r", "probe_be")}
+    probes = {}
+    procs = []
+    try:
+        for rel, key in (("reliable", "probe_r"), ("best_effort", "probe_be")):
+            out = tmp / f"{key}.json"
+            probes[rel] = out
+            procs.append(subprocess.Popen(
+                [sys.executable, str(PROBE), "--reliability", rel, "--timeout", "90",
+                 "--until-stamp-s", str(SIM_END_S), "--out", str(out)],
+                env=ros_env, stdout=logs[key], stderr=subprocess.STDOUT))
+        sim = node("simulator_node", ros_env, logs["sim"], config=str(cfg_path), real_time_factor=RTF)
+        procs.append(sim)
+        time.sleep(2.0)
+        wave = node("wave_source_node", ros_env, logs["wave"], config=str(cfg_path), real_time_factor=RTF,
+                    duration_s=SIM_END_S + HALF_WIDTH_S + 1.0, wait_for_subscribers=1)
+        procs.append(wave)
+        for p in procs[:2]:
+            p.wait(timeout=120)
+        assert sim.poll() is None, (tmp / "sim.log").read_text()
+        data = {rel: json.loads(path.read_text()) for rel, path in probes.items()}
+    finally:
+        for p in reversed(procs):
+            stop(p)
+        for f in logs.values():
+            f.close()
+    return cfg_path, data, tmp
+
+
+def test_outputs_reach_reliable_and_best_effort_subscribers(live_run):
+    _, data, tmp = live_run
+    n_expected = int(round(SIM_END_S / 0.01))
+    rel = data["reliable"]["joint_states"]
+    be = data["best_effort"]["joint_states"]
+    stamps = np.array([r[0] for r in rel])
+    # reliable subscriber: every step from its first message on, consecutive, 100 Hz on the sim clock
+    assert len(rel) >= 0.95 * n_expected, (len(rel), (tmp / "sim.log").read_text()[-2000:])
+    assert np.all(np.diff(stamps) == 10_000_000)
+    # best-effort subscriber matches the reliable/volatile publisher and gets (nearly) everything
+    assert len(be) >= 0.9 * n_expected
+    # wall-clock rate = 100 Hz x real_time_factor (within 25 %: shared 2-core machine)
+    wall = np.array([r[5] for r in rel])
+    rate = (len(wall) - 1) / (wall[-1] - wall[0])
+    assert rate == pytest.approx(100.0 * RTF, rel=0.25)
+
+
+def test_names_frames_units_and_conventions(live_run):
+    cfg_path, data, _ = live_run
+    cfg = load_config(cfg_path)
+    b_pto = cfg.floats[0].pto_damping_n_m_s
+    rel = data["reliable"]
+    for stamp, names, pos, vel, eff, _ in rel["joint_states"]:
+        assert names == ["hinge_1"]
+        assert -np.pi < pos[0] < 0.0                          # arm below the hinge, radians
+        assert eff[0] == pytest.approx(-b_pto * vel[0], rel=1e-12, abs=1e-9)   # PTO moment on the arm
+    for stamp, frame, force, torque in rel["hinge_1"]:
+        assert frame == "hinge_1"
+        assert force[1] == 0.0 and torque[0] == 0.0 and torque[2] == 0.0        # planar model
+    thetas = np.array([r[2][0] for r in rel["joint_states"]])
+    assert np.ptp(thetas) > 0.05                               # the float moves (H = 2 m)
+    vel = {r[0]: r[3][0] for r in rel["joint_states"]}
+    torque = {r[0]: r[3][1] for r in rel["hinge_1"]}
+    common = sorted(set(vel) & set(torque))
+    assert all(torque[k] == pytest.approx(-b_pto * vel[k], rel=1e-12, abs=1e-9) for k in common)
+    powers = rel["power"]
+    assert len(powers) > 0 and all(p[0] >= 0.0 for p in powers)
+    diag = [d for d in rel["diagnostics"] if d["name"] == "wec_twin simulator"]
+    assert diag, "no simulator diagnostics"
+    last = diag[-1]
+    assert last["level"] == 0, last
+    for key in ("real_time_factor", "step_time_mean_ms", "step_time_max_ms", "overruns", "wave_input_age_s",
+                "constraint_residual_m", "newton_iterations"):
+        assert key in last["values"]
+    assert float(last["values"]["constraint_residual_max_m"]) < 1e-9
+
+
+def test_values_equal_headless_run_of_the_same_wave_record(live_run):
+    cfg_path, data, _ = live_run
+    cfg = load_config(cfg_path)
+    ts = run_batch(cfg, SIM_END_S, excitation="elevation", elevation_sample_rate_hz=50.0)
+    headless = {int(round(t * 1e9)): i for i, t in enumerate(ts.t_s)}
+    rel = data["reliable"]
+    matched = 0
+    for stamp, _, pos, vel, eff, _ in rel["joint_states"]:
+        i = headless[stamp]
+        assert pos[0] == pytest.approx(ts.theta_rad[i, 0], abs=1e-12)
+        assert vel[0] == pytest.approx(ts.theta_dot_rad_s[i, 0], abs=1e-12)
+        matched += 1
+    scale = np.abs(ts.hinge_force_n).max()
+    for stamp, _, force, _ in rel["hinge_1"]:
+        i = headless[stamp]
+        assert abs(force[0] - ts.hinge_force_n[i, 0, 0]) <= 1e-12 * scale
+        assert abs(force[2] - ts.hinge_force_n[i, 0, 1]) <= 1e-12 * scale
+    assert matched > 1000
+
+
+def test_pto_damping_command_changes_the_twin(tmp_path, ros_env):
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+
+    cfg_path = write_config(tmp_path)
+    log = open(tmp_path / "sim.log", "w")
+    sim = node("simulator_node", ros_env, log, config=str(cfg_path), wave_timeout_s=0.2)
+    out = tmp_path / "probe.json"
+    probe = subprocess.Popen([sys.executable, str(PROBE), "--timeout", "12", "--out", str(out)], env=ros_env)
+    rclpy.init()
+    try:
+        n = rclpy.create_node("pto_commander")
+        pub = n.create_publisher(Float64MultiArray, "pto/damping", 10)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 6.0:
+            rclpy.spin_once(n, timeout_sec=0.1)
+            if time.monotonic() - t0 > 2.0:
+                pub.publish(Float64MultiArray(data=[2.0e6]))
+        pub.publish(Float64MultiArray(data=[-1.0]))       # refused: negative damping
+        time.sleep(0.5)
+        probe.wait(timeout=30)
+        n.destroy_node()
+    finally:
+        rclpy.shutdown()
+        stop(probe)
+        stop(sim)
+        log.close()
+    diags = [d for d in json.loads(out.read_text())["diagnostics"] if d["name"] == "wec_twin simulator"]
+    assert diags
+    values = diags[-1]["values"]
+    assert values["pto_damping_n_m_s"] == "2e+06"
+    assert int(values["pto_commands_refused"]) >= 1
+    # no wave input at all: the twin started on calm water and says so
+    assert int(values["calm_water_steps"]) > 0 and diags[-1]["level"] == 1
+    text = (tmp_path / "sim.log").read_text()
+    assert "refused" in text and "negative" in text
+
+
+@pytest.mark.parametrize("params, needle", [
+    ({"config": "/nonexistent/twin.yaml"}, "configuration file not found"),
+    ({"publish_rate_hz": -5.0}, "publish_rate_hz"),
+    ({"mode": "warp"}, "mode"),
+])
+def test_bad_startup_input_gives_one_clear_error(tmp_path, ros_env, params, needle):
+    proc = subprocess.run([sys.executable, "-m", "wec_twin.nodes.simulator_node", "--ros-args"]
+                          + sum((["-p", f"{k}:={v}"] for k, v in params.items()), []),
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert needle in proc.stderr
+    assert "Traceback" not in proc.stderr
