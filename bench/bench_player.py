@@ -31,9 +31,14 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from geometry_msgs.msg import PointStamped, WrenchStamped
 rclpy.init()
 node = Node("bench_player_receiver")
 arr = []
+# subscribe to every played topic, so that the player's --wait-for-subscribers is satisfied
+others = [node.create_subscription(t, n, lambda m: None, 1000) for t, n in (
+    (WrenchStamped, "/hinge_1/wrench"), (WrenchStamped, "/hinge_2/wrench"),
+    (PointStamped, "/wave/elevation"))]
 node.create_subscription(JointState, "/joint_states",
     lambda m: arr.append((time.monotonic(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE), raw=False)

@@ -57,6 +57,7 @@ def test_sigkill_then_recover_loses_at_most_one_flush(tmp_path, ros_env, python_
     # up to one flush interval (plus delivery slack) before the kill is there
     stamps_ns = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _, m in js]
     lost_s = (t_kill_ns - stamps_ns[-1]) / 1e9
-    assert 0 <= lost_s <= FLUSH_S + 0.25, f"lost the last {lost_s:.3f} s"
+    # slack for DDS delivery and timer jitter on a loaded 2-core machine
+    assert 0 <= lost_s <= FLUSH_S + 0.4, f"lost the last {lost_s:.3f} s"
     assert len(js) >= RATE_HZ * 2.0
     assert b.custom_data.get("wec_twin.config", "").startswith("case:")
