@@ -64,6 +64,17 @@ def fast_config(tmp_path, name: str = "single_float", half_width_s: float = 2.0,
     return path
 
 
+def start_wave_source(ros_env, config, log_path, **params):
+    """``python -m wec_twin.nodes.wave_source_node`` with the given parameters."""
+    cmd = [sys.executable, "-m", "wec_twin.nodes.wave_source_node", "--ros-args", "-p", f"config:={config}"]
+    for k, v in params.items():
+        cmd += ["-p", f"{k}:={v}"]
+    fh = open(log_path, "w")
+    proc = subprocess.Popen(cmd, env=ros_env, cwd=str(REPO_ROOT), stdout=fh, stderr=subprocess.STDOUT)
+    fh.close()
+    return proc
+
+
 def start_simulator(ros_env, config, mode="lockstep", real_time_factor=1.0, log_path=None, **params):
     """The simulator node as its own process; returns (Popen, log path)."""
     cmd = [sys.executable, "-m", "wec_twin.nodes.simulator_node", "--ros-args",
@@ -127,8 +138,10 @@ class Harness:
         self.pub_wave = self.node.create_publisher(PointStamped, "wave/elevation", qos_in)
         self.pub_damping = self.node.create_publisher(Float64MultiArray, "pto/damping", 10)
         self.joints = []        # (stamp_s, position list, velocity list, effort list)
+        self.joint_wall = []    # monotonic receipt time of each joint_states
         self.wrenches = []      # (stamp_s, fx, fz, ty)
-        self.diags = []         # (wall time, level, message, values dict)
+        self.diags = []         # (wall time, level, message, values dict) of the simulator
+        self.other_diags = {}   # status name -> rows like diags (e.g. 'wec_twin logger')
         self.node.create_subscription(JointState, "joint_states", self._on_joint, 1000)
         self.node.create_subscription(WrenchStamped, "hinge_1/wrench", self._on_wrench, 1000)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
@@ -139,6 +152,7 @@ class Harness:
     def _on_joint(self, msg):
         self.joints.append((stamp_seconds(msg.header.stamp), list(msg.position), list(msg.velocity),
                             list(msg.effort)))
+        self.joint_wall.append(time.monotonic())
 
     def _on_wrench(self, msg):
         w = msg.wrench
@@ -147,10 +161,12 @@ class Harness:
 
     def _on_diag(self, msg):
         for st in msg.status:
+            level = st.level if isinstance(st.level, int) else st.level[0]
+            row = (time.monotonic(), int(level), st.message, {kv.key: kv.value for kv in st.values})
             if st.name == SIM_STATUS_NAME:
-                level = st.level if isinstance(st.level, int) else st.level[0]
-                self.diags.append((time.monotonic(), int(level), st.message,
-                                   {kv.key: kv.value for kv in st.values}))
+                self.diags.append(row)
+            else:
+                self.other_diags.setdefault(st.name, []).append(row)
 
     # ---- spinning ---------------------------------------------------------------------
     def spin_for(self, seconds: float):

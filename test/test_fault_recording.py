@@ -1,0 +1,152 @@
+"""Recording faults end to end with the real graph: wave_source -> simulator -> logger.
+
+* normal run: every joint_states / hinge wrench the simulator published (its own
+  ``published_steps`` counter) is in the bag, read back by the independent ``rosbags`` reader;
+* SIGKILL of the logger mid-run, then ``wec-twin bag recover``: every message received by an
+  independent subscriber up to one flush interval before the kill is in the recovered bag;
+* disk full (a small tmpfs): the logger reports ERROR while the simulator keeps publishing.
+
+Lock-step mode: the simulator publishes only while wave input arrives, so its final count is
+exact once the wave source has finished.
+"""
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from bag_test_support import start_logger
+from bag_test_support import stop as stop_logger
+from fault_support import Harness, fast_config, start_simulator, start_wave_source, stop
+from test_logger_disk_full import _mount_tmpfs
+from wec_twin.bag_io import open_bag
+
+FLUSH_S = 0.5
+DT = 0.01
+
+
+def _graph(tmp_path, ros_env, python_exe, output_dir, bag_name, wave_s, logger_params=()):
+    cfg = fast_config(tmp_path)
+    logger = start_logger(ros_env, python_exe, output_dir, bag_name, f"flush_period_s:={FLUSH_S}", *logger_params,
+                          log_path=tmp_path / "logger.log")
+    sim, sim_log = start_simulator(ros_env, cfg, mode="lockstep", diagnostics_rate_hz=2.0)
+    h = Harness()
+    h.wait_for_simulator(sim)
+    time.sleep(1.5)                   # logger discovery (its period is 1 s by default)
+    wave = start_wave_source(ros_env, cfg, tmp_path / "wave.log", rate_hz=100.0, duration_s=wave_s,
+                             wait_for_subscribers=2, wait_timeout_s=30.0)
+    return cfg, logger, sim, h, wave
+
+
+def _final_published(h, sim):
+    """The simulator's published_steps once it has stopped changing (lock-step, input finished)."""
+    last, stable_since = None, time.monotonic()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        h.spin_for(0.3)
+        v = h.diag_value("published_steps")
+        if v != last:
+            last, stable_since = v, time.monotonic()
+        elif time.monotonic() - stable_since > 1.5:
+            return int(v)
+    raise AssertionError("published_steps never settled")
+
+
+def _read(bag_dir):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    counts, stamps = {}, []
+    with AnyReader([bag_dir], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == "/joint_states":
+                m = reader.deserialize(raw, conn.msgtype)
+                stamps.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
+    return counts, np.array(stamps)
+
+
+def test_published_equals_recorded_in_a_normal_run(tmp_path, ros_env, python_exe):
+    out = tmp_path / "bags"
+    cfg, logger, sim, h, wave = _graph(tmp_path, ros_env, python_exe, out, "normal", wave_s=8.0)
+    try:
+        wave.wait(60)
+        published = _final_published(h, sim)
+        accepted = int(h.diag_value("wave_samples_accepted"))
+        h.spin_for(1.5)               # > one flush interval
+        assert stop_logger(logger, signal.SIGINT) == 0
+    finally:
+        h.close()
+        stop(sim)
+        stop(wave)
+        stop_logger(logger, signal.SIGKILL, 2)
+    bag = open_bag(out / "normal")
+    assert bag.verify_counts() == []
+    counts, stamps = _read(out / "normal")
+    print(f"published {published} joint_states, recorded {counts.get('/joint_states')}")
+    assert published > 500
+    assert counts["/joint_states"] == published == len(h.joints)
+    assert counts["/hinge_1/wrench"] == published
+    assert counts["/pto/power"] == published
+    assert counts["/wave/elevation"] == accepted
+    assert np.allclose(np.diff(stamps), DT, atol=1e-6)
+
+
+def test_logger_sigkill_with_real_simulator_then_recover(tmp_path, ros_env, python_exe):
+    out = tmp_path / "bags"
+    cfg, logger, sim, h, wave = _graph(tmp_path, ros_env, python_exe, out, "killed", wave_s=12.0)
+    try:
+        h.spin_until(lambda: len(h.joints) > 300, 30, "300 joint_states")
+        h.spin_for(1.27)              # mid-run, between flushes
+        t_kill = time.monotonic()
+        logger.send_signal(signal.SIGKILL)
+        logger.wait(10)
+        h.spin_for(1.0)
+        assert sim.poll() is None and len(h.joints) > 0
+        received_before = sum(1 for t in h.joint_wall if t <= t_kill - FLUSH_S - 0.4)
+    finally:
+        h.close()
+        stop(sim)
+        stop(wave)
+        stop_logger(logger, signal.SIGKILL, 2)
+    bag_dir = out / "killed"
+    rc = subprocess.run([sys.executable, "-m", "wec_twin.cli", "bag", "recover", str(bag_dir)], env=ros_env,
+                        capture_output=True, text=True, timeout=60)
+    assert rc.returncode == 0, rc.stdout + rc.stderr
+    assert open_bag(bag_dir).verify_counts() == []
+    counts, stamps = _read(bag_dir)
+    print(f"recovered {counts.get('/joint_states')} joint_states; {received_before} were received "
+          f"more than one flush interval before the kill")
+    assert counts["/joint_states"] >= received_before > 200
+    # a gap-free prefix of the simulator's output
+    assert np.allclose(np.diff(stamps), DT, atol=1e-6)
+    assert abs(stamps[0] - h.joints[0][0]) < 1e-9
+
+
+def test_disk_full_logger_error_while_simulator_keeps_running(tmp_path, ros_env, python_exe):
+    mnt = tmp_path / "small_fs"
+    reason = _mount_tmpfs(mnt, "160k")
+    if reason:
+        pytest.skip(reason)
+    try:
+        cfg, logger, sim, h, wave = _graph(tmp_path, ros_env, python_exe, mnt, "full", wave_s=15.0,
+                                           logger_params=("compression:=none",))
+        try:
+            h.spin_until(lambda: any(r[1] == 2 for r in h.other_diags.get("wec_twin logger", [])), 40,
+                         "an ERROR diagnostic from the logger")
+            n = len(h.joints)
+            h.spin_for(2.0)
+            assert len(h.joints) - n > 100, "simulator stopped publishing when the disk filled"
+            assert h.last_diag()[1] == 0, h.last_diag()
+            assert logger.poll() is None and sim.poll() is None
+        finally:
+            h.close()
+            stop(sim)
+            stop(wave)
+            stop_logger(logger, signal.SIGINT, 10)
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+    err = [r for r in h.other_diags["wec_twin logger"] if r[1] == 2][-1]
+    assert "No space left" in err[2]
