@@ -27,14 +27,20 @@ of the per-input orders. Per-input realisations keep the Hankel matrices small
 
 Order and fit error
 -------------------
-``max_order`` is the **maximum number of real states per radiating DOF** (a
-complex pair counts 2), so the total order is at most ``max_order *
-n_active``. For each input the order is the smallest (1, 2, ...,
-``max_order``) whose relative fit error of its kernel column,
-``||K_fit[j, :] - K[j, :]||_2 / ||K[j, :]||_2`` over the samples in
-``[0, kernel_duration_s]``, is at most ``tolerance``; if none meets it, the
-best order up to ``max_order`` is used and the shortfall is reported
-(:attr:`StateSpaceRadiation.meets_tolerance`).
+``max_order`` is read **per significant DOF pair**: the realisation of
+radiating DOF ``j`` may use up to ``max_order`` real states (a complex pair
+counts 2) for each influenced DOF ``i`` whose kernel ``K[j, i]`` is
+significant (``||K[j, i]|| >= significance * ||K[j, j]||``, default 1 %), and
+never more than the Hankel matrix supports (its number of columns). A single
+float, whose pairs are nearly uncoupled, gets ``max_order`` states per DOF; a
+float radiating into its neighbours gets a budget that grows with the
+interaction kernels it has to reproduce (they are delayed by the travel time
+between floats and need many modes). The order of each input is the smallest
+on a geometric sweep (1, 2, ..., then +12 %) whose relative fit error of its
+kernel column, ``||K_fit[j, :] - K[j, :]||_2 / ||K[j, :]||_2`` over the
+samples in ``[0, kernel_duration_s]``, is at most ``tolerance``; if none
+meets it, the best order within the budget is used and the shortfall is
+reported (:attr:`StateSpaceRadiation.meets_tolerance`).
 :attr:`StateSpaceRadiation.fit_error` is the largest column error over the
 *significant* inputs (column norm at least ``1e-2`` of the largest; the
 others, e.g. the BEM noise on a hemisphere's pitch, are fitted too but carry
@@ -60,7 +66,9 @@ the exact response of this recursion in the convention of
 frequency-domain solution matches a time-domain run with it.
 
 The realisation is stable by construction: ERA poles with ``Re s >= 0`` are
-reflected to ``Re s = -max(|Re s|, min_decay)`` before the residue refit, and
+reflected to ``Re s = -max(|Re s|, min_decay)`` (default ``3 / kernel_duration_s``:
+a mode decaying slower than that cannot be checked against the sampled kernel,
+and a lightly damped spurious mode would put a resonance into the impedance) before the residue refit, and
 ``max |lambda| < 1`` is checked (:attr:`spectral_radius`).
 """
 from __future__ import annotations
@@ -159,6 +167,7 @@ class StateSpaceRadiation:
         self.residues = np.asarray(residues, complex)                 # (n_active, n_modes) [infl, mode]
         self.tolerance = float(tolerance)
         self.max_order = int(max_order)
+        self.column_budgets = None                                     # set by fit()
         self.column_errors = np.asarray(column_errors, float)         # per active input
         self.column_orders = np.asarray(column_orders, int)
         self.significant = np.asarray(significant, bool)
@@ -232,15 +241,16 @@ class StateSpaceRadiation:
         n_coarse = coarse.shape[0]
         rows = (n_coarse - 1) // 2
         cols = n_coarse - 1 - rows
-        min_decay = min_decay_rad_s if min_decay_rad_s is not None else 0.1 / duration
+        min_decay = min_decay_rad_s if min_decay_rad_s is not None else 3.0 / duration
         col_norm = np.sqrt((ka ** 2).sum(axis=(0, 2)))                    # per input j
         significant = col_norm >= significance * col_norm.max()
-        all_poles, all_inputs, all_res, errors, orders = [], [], [], [], []
+        all_poles, all_inputs, all_res, errors, orders, budgets = [], [], [], [], [], []
         for j in range(na):
             y = coarse[:, j, :]                                           # (k, n_out)
             target = ka[:, j, :]                                          # (t, n_out)
             norm = col_norm[j]
             if norm == 0.0:
+                budgets.append(0)
                 errors.append(0.0)
                 orders.append(0)
                 continue
@@ -249,9 +259,18 @@ class StateSpaceRadiation:
             h0 = y[idx].transpose(0, 2, 1).reshape(rows * na, cols)
             h1 = y[idx + 1].transpose(0, 2, 1).reshape(rows * na, cols)
             u, sv, vt = np.linalg.svd(h0, full_matrices=False)
-            n_max = int(min(max_order, np.count_nonzero(sv > sv[0] * 1e-13)))
+            pair_norm = np.sqrt((target ** 2).sum(axis=0))
+            n_pairs = max(1, int(np.count_nonzero(pair_norm >= significance * max(pair_norm[j], 1e-300))))
+            budget = max_order * n_pairs if significant[j] else max_order    # noise columns: no budget growth
+            n_max = int(min(budget, np.count_nonzero(sv > sv[0] * 1e-13)))
             best = None
-            for n in range(1, n_max + 1):
+            sweep, n = [], 1
+            while n <= n_max:
+                sweep.append(n)
+                n = n + 1 if n < 8 else int(np.ceil(n * 1.12))
+            if sweep[-1] != n_max:
+                sweep.append(n_max)
+            for n in sweep:
                 lam_delta = _era_poles({"h1": h1}, delta, n, u, sv, vt, na)
                 poles = _continuous_poles(lam_delta, delta, min_decay)
                 n_states = int(sum(1 if p.imag == 0 else 2 for p in poles))
@@ -262,6 +281,7 @@ class StateSpaceRadiation:
                 if err <= tolerance:
                     break
             err, poles, res, n_states = best
+            budgets.append(budget)
             errors.append(err)
             orders.append(n_states)
             all_poles.append(poles)
@@ -272,6 +292,7 @@ class StateSpaceRadiation:
         residues = np.concatenate(all_res, axis=1)
         realisation = cls(dt, n_dof, active, poles, inputs, residues, duration, errors, orders,
                           significant, tolerance, max_order)
+        realisation.column_budgets = np.array(budgets)
         # impedance deviation from the direct (trapezoidal, truncated) convolution of the exact kernel
         from .radiation import ConvolutionRadiation
 
