@@ -183,6 +183,10 @@ def replay(bag_path, config_path=None) -> RegressionReport:
                                          f"recorded database (SHA-256)")
 
     n_hinges = cfg.n_floats
+    first = next(bag.decoded([joint_topic]))[1]
+    if len(first.name) != n_hinges:
+        raise RegressionError(f"bag {bag_path} records {len(first.name)} hinge(s) {list(first.name)}, the tested "
+                              f"configuration '{cfg.name}' has {n_hinges}: it is a bag of another configuration")
     wrench_topics = []
     for i in range(n_hinges):
         t = bag.resolve_topic(f"hinge_{i + 1}/wrench")

@@ -195,7 +195,7 @@ def print_summary(s: dict, out=sys.stdout) -> None:
 
 def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output_root: pathlib.Path,
         rate_hz: float = 50.0, settle_s: float = 15.0, stop_timeout_s: float = 10.0,
-        startup_timeout_s: float = 30.0, modules=None) -> dict:
+        startup_timeout_s: float = 30.0, modules=None, publish_rate_hz: float = 100.0) -> dict:
     modules = dict(NODE_MODULES, **(modules or {}))
     stamp = time.strftime("%Y%m%d_%H%M%S")
     run_dir = output_root / f"run_{stamp}_{os.getpid()}"
@@ -220,7 +220,8 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
     try:
         children.append(Child("logger", modules["logger"], {"output_dir": str(bag_dir)}, log_dir, env))
         children.append(Child("simulator", modules["simulator"],
-                              {"config": str(config), "real_time_factor": _fmt(real_time_factor)}, log_dir, env))
+                              {"config": str(config), "real_time_factor": _fmt(real_time_factor),
+                               "publish_rate_hz": _fmt(publish_rate_hz)}, log_dir, env))
         wave = Child("wave_source", modules["wave_source"],
                      {"config": str(config), "real_time_factor": _fmt(real_time_factor),
                       "rate_hz": _fmt(rate_hz), "duration_s": _fmt(wave_duration_s),
@@ -278,6 +279,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=5.0,
                     help="real-time factor of wave source and simulator (default 5: 60 s in ~12 s)")
     ap.add_argument("--wave-rate-hz", type=float, default=50.0, help="wave_source sample rate (Hz)")
+    ap.add_argument("--publish-rate-hz", type=float, default=100.0,
+                    help="simulator output rate (Hz), default 100 (every step at dt = 0.01 s)")
     ap.add_argument("--output-dir", default="bags_out", help="runs are written to OUTPUT_DIR/run_<time>/")
     ap.add_argument("--settle", type=float, default=15.0,
                     help="wall seconds the simulator may take to reach --duration after the wave input ended")
@@ -291,7 +294,7 @@ def main(argv=None) -> int:
         ap.error(f"--config: file not found: {config}")
     try:
         summary = run(config, args.duration, args.rate, resources.resolve_user_path(args.output_dir),
-                      rate_hz=args.wave_rate_hz, settle_s=args.settle)
+                      rate_hz=args.wave_rate_hz, settle_s=args.settle, publish_rate_hz=args.publish_rate_hz)
     except RunError as exc:
         print(f"run_default: FAILED: {exc}", file=sys.stderr)
         return 1
