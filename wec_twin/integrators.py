@@ -32,6 +32,9 @@ from scipy.linalg import lapack
 
 from .multibody import COORDS_PER_BODY, coordinate_partition
 
+_dpotrf = lapack.dpotrf
+_dpotrs = lapack.dpotrs
+
 
 class ConvergenceError(RuntimeError):
     """Newton-Raphson on the position constraints did not converge."""
@@ -98,16 +101,30 @@ class AugmentedNewmark:
         n = model.n_coords
         self._jac_psi_x = (2 * np.arange(n_b)) * n + 3 * np.arange(n_b) + 2
         self._jac_psi_z = (2 * np.arange(n_b) + 1) * n + 3 * np.arange(n_b) + 2
+        self._minv_jt = np.zeros((n, mb.n_constraints))
+        self._rx_rz = np.zeros(mb.n_constraints)
+        self._residual = np.zeros(mb.n_constraints)
+        self._hinge_xz = np.ravel(np.column_stack([self._hinge_x, self._hinge_z]))
         self.refresh_damping()
 
     def refresh_damping(self) -> None:
-        """Rebuild the velocity-proportional matrix (radiation k=0 term + PTO) after a PTO change."""
+        """Rebuild the velocity-proportional matrix (radiation k=0 term + PTO) after a PTO change.
+
+        Also caches the products with ``M^-1`` the fast path uses (``M^-1 D``,
+        ``M^-1 K``, ``M^-1 S``): the same equations with the constant matrix
+        products formed once instead of every step.
+        """
         if not getattr(self, "fast", False):
             return
         s = self.model.sign
         d = s[:, None] * self.model.radiation.instantaneous_damping * s[None, :]
         d[2::3, 2::3] += np.diag(self.model.pto.damping_n_m_s)
         self._damping_q = d
+        minv = self._minv
+        self._minv_damping = np.ascontiguousarray(minv @ d)
+        self._minv_stiffness = np.ascontiguousarray(minv @ self._stiffness_q)
+        self._minv_sign = np.ascontiguousarray(minv * s[None, :])
+        self._minv_stiffness_rest = self._minv_stiffness @ self.model.q_rest
         self._pto_version = self.model.pto.version
 
     def _kinematics(self, q):
@@ -118,11 +135,22 @@ class AugmentedNewmark:
         return rx, rz
 
     def _fast_step(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+        """One step for floats pinned to the platform: the equations of :meth:`step_general`.
+
+        Performance notes (all exact rearrangements, agreeing with the general
+        path to rounding, see ``test/test_integrator_paths.py``): constant
+        ``M^-1`` products are cached (one matrix-vector product per velocity
+        evaluation instead of two); the constraint force uses the Cholesky factor of
+        the symmetric positive definite Schur complement (LAPACK potrf/potrs
+        without the scipy wrapper's checks); residuals are evaluated from the
+        same arrays.
+        """
         dt = self.dt_s
-        model = self.model
-        minv = self._minv
+        if self._pto_version != self.model.pto.version:
+            self.refresh_damping()
         # outer loop: explicit Newmark predictor of the coordinates
-        q_new = self.q + dt * self.qd + (0.5 * dt * dt) * self.qdd
+        q_new = self.q + dt * self.qd
+        q_new += (0.5 * dt * dt) * self.qdd
         rx, rz = self._kinematics(q_new)
         # inner loop: Newton-Raphson on C(q) = 0 over the translations (exact in one iteration)
         q_new[0::3] = self._hinge_x - rx
@@ -131,37 +159,48 @@ class AugmentedNewmark:
         flat = self._jac_flat
         flat[self._jac_psi_x] = -rz
         flat[self._jac_psi_z] = rx
-        if self._pto_version != model.pto.version:
-            self.refresh_damping()
+        minv = self._minv
         minv_jt = minv @ jac.T
-        chol, info = lapack.dpotrf(jac @ minv_jt)
+        chol, info = _dpotrf(jac @ minv_jt, lower=0, clean=0, overwrite_a=1)
         if info:
             raise np.linalg.LinAlgError("constraint Schur complement is not positive definite")
-        q_static = model.sign * (excitation_next_bem + memory_next_bem) \
-            - self._stiffness_q @ (q_new - model.q_rest)
-        minv_q_static = minv @ q_static
+        # M^-1 Q at fixed velocity: M^-1 S (F_exc + F_mem) - M^-1 K (q - q_rest)
+        minv_q_static = self._minv_sign @ (excitation_next_bem + memory_next_bem)
+        minv_q_static -= self._minv_stiffness @ q_new
+        minv_q_static += self._minv_stiffness_rest
+        minv_damping = self._minv_damping
         gamma = self._gamma
 
         def solve(qd):
             w = qd[2::3]
             qd[0::3] = rz * w                        # velocity projection: C_q qd = 0
             qd[1::3] = -rx * w
-            minv_q = minv_q_static - minv @ (self._damping_q @ qd)
+            minv_q = minv_q_static - minv_damping @ qd
             w2 = w * w
             gamma[0::2] = rx * w2
             gamma[1::2] = rz * w2
-            lam = lapack.dpotrs(chol, jac @ minv_q - gamma)[0]
-            return minv_q - minv_jt @ lam, lam
+            rhs = jac @ minv_q
+            rhs -= gamma
+            lam = _dpotrs(chol, rhs, lower=0, overwrite_b=1)[0]
+            minv_q -= minv_jt @ lam
+            return minv_q, lam
 
         qd_pred = self.qd + dt * self.qdd
         qdd_pred, _ = solve(qd_pred)
-        qd_new = self.qd + (0.5 * dt) * (self.qdd + qdd_pred)
+        qd_new = self.qdd + qdd_pred
+        qd_new *= 0.5 * dt
+        qd_new += self.qd
         self.qdd, self.lam = solve(qd_new)
         self.q, self.qd = q_new, qd_new
         self.t_s += dt
-        pos_res = max(np.abs(q_new[0::3] + rx - self._hinge_x).max(), np.abs(q_new[1::3] + rz - self._hinge_z).max())
-        vel_res = np.abs(jac @ qd_new).max()
-        return StepInfo(1, float(pos_res), float(vel_res))
+        # residuals: C(q) and C_q qd from the final arrays
+        res = self._residual
+        np.add(q_new[0::3], rx, out=res[0::2])
+        np.add(q_new[1::3], rz, out=res[1::2])
+        res -= self._hinge_xz
+        pos_res = float(np.abs(res).max())
+        vel_res = float(np.abs(jac @ qd_new).max())
+        return StepInfo(1, pos_res, vel_res)
 
     # ---- the augmented solve (Eq. 22) ---------------------------------------
     def accelerations(self, q, qd, excitation_bem, memory_bem):
