@@ -198,6 +198,7 @@ class StateSpaceRadiation:
         out_matrix[:, 1::2] = self.residues.imag
         self._out_matrix = np.ascontiguousarray(out_matrix)
         self._u_modes = np.zeros(n_modes)
+        self._input_term = np.zeros(n_modes, complex)
         self._active_velocity = np.zeros(na)
         self._active_force = np.zeros(na)
         self._force = np.zeros(self.n_dof)
@@ -316,8 +317,8 @@ class StateSpaceRadiation:
         np.take(self._active_velocity, self.input_of_mode, out=self._u_modes)
         x = self._x
         x *= self._lam
-        x += self._lam_dt * self._u_modes
-        # x_new = lam x + lam dt u   (two complex ops; same numbers as lam * (x + dt u) to rounding)
+        np.multiply(self._lam_dt, self._u_modes, out=self._input_term)
+        x += self._input_term                     # x_new = lam x + lam dt u
 
     def history_force(self) -> np.ndarray:
         """-Re(C x) (n_dof,), N: memory force at the next step from past velocities (internal buffer)."""
