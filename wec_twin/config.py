@@ -116,6 +116,11 @@ class TwinConfig:
 
 
 _RADIATION_METHODS = ("convolution", "state_space")
+_TOP_KEYS = ("name", "environment", "hydro_database", "hydro_database_sha256", "floats", "radiation",
+             "excitation", "wave", "simulation")
+#: centre_y_m: lateral position, used only by the BEM generator (rows of floats; the model is planar)
+_FLOAT_KEYS = ("name", "radius_m", "centre_m", "centre_y_m", "arm_length_m", "arm_angle_deg", "mass_kg",
+               "pitch_inertia_kg_m2", "pto_damping_n_m_s")
 
 
 def _where(path) -> str:
@@ -129,6 +134,13 @@ class _Reader:
         if not isinstance(data, dict):
             raise ConfigError(f"'{prefix or '<top>'}' must be a mapping{_where(source)}")
         self.data, self.prefix, self.source = data, prefix, source
+
+    def check_known(self, known) -> None:
+        """Refuse keys this section does not define (a misspelt key must not fall back to a default)."""
+        unknown = sorted(set(self.data) - set(known))
+        if unknown:
+            raise ConfigError(f"unknown key(s) {', '.join(repr(self.key(k)) for k in unknown)}"
+                              f"{_where(self.source)} (known: {', '.join(sorted(known))})")
 
     def key(self, name: str) -> str:
         return f"{self.prefix}.{name}" if self.prefix else name
@@ -199,8 +211,10 @@ class _Reader:
 def parse_config(data, path=None) -> TwinConfig:
     """Validate a configuration mapping (as loaded from YAML) into a :class:`TwinConfig`."""
     top = _Reader(data, "", path)
+    top.check_known(_TOP_KEYS)
     name = top.string("name", default="wec_twin")
     env_r = top.sub("environment")
+    env_r.check_known(("rho_kg_m3", "g_m_s2", "water_depth_m"))
     environment = EnvironmentConfig(
         rho_kg_m3=env_r.number("rho_kg_m3", low=0, low_open=True),
         g_m_s2=env_r.number("g_m_s2", low=0, low_open=True),
@@ -212,6 +226,7 @@ def parse_config(data, path=None) -> TwinConfig:
     names = set()
     for i, fdata in enumerate(data["floats"]):
         fr = _Reader(fdata, f"floats[{i}]", path)
+        fr.check_known(_FLOAT_KEYS)
         radius = fr.number("radius_m", low=0, low_open=True)
         default_mass = environment.rho_kg_m3 * (2.0 / 3.0) * math.pi * radius ** 3
         mass = fr.number_or_auto("mass_kg", default_mass, low=0, low_open=True)
@@ -241,6 +256,7 @@ def parse_config(data, path=None) -> TwinConfig:
         db_path = (base / db_path).resolve()
 
     rad_r = top.sub("radiation", default={})
+    rad_r.check_known(("method", "kernel_duration_s", "state_space_max_order", "state_space_tolerance"))
     radiation = RadiationConfig(
         method=rad_r.string("method", default="convolution", choices=_RADIATION_METHODS),
         kernel_duration_s=rad_r.number("kernel_duration_s", default=30.0, low=0.5, high=600.0),
@@ -250,10 +266,12 @@ def parse_config(data, path=None) -> TwinConfig:
                                            high=1.0),
     )
     exc_r = top.sub("excitation", default={})
+    exc_r.check_known(("impulse_response_half_width_s",))
     excitation = ExcitationConfig(
         impulse_response_half_width_s=exc_r.number("impulse_response_half_width_s", default=20.0,
                                                     low=0.5, high=300.0))
     sim_r = top.sub("simulation", default={})
+    sim_r.check_known(("dt_s", "duration_s", "newton_tolerance_m", "newton_max_iterations"))
     simulation = SimulationConfig(
         dt_s=sim_r.number("dt_s", default=0.01, low=1e-4, high=0.1),
         duration_s=sim_r.number("duration_s", default=100.0, low=0, low_open=True),
