@@ -87,9 +87,6 @@ CASES = {
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_configuration_refused_at_start(case, entry, tmp_path, ros_env):
     kwargs, needles = CASES[case]
-    if case == "unstable_pto_damping" and entry == "simulate":
-        pytest.xfail("wec-twin simulate reports the PtoDamperError without naming the key "
-                     "floats[i].pto_damping_n_m_s (model.py/pto.py; reported to the owner)")
     path = _config(tmp_path, **kwargs)
     result = (_node if entry == "node" else _simulate)(ros_env, path)
     _assert_refused(result, *needles)
@@ -140,8 +137,6 @@ def test_wamit_file_without_infinite_frequency_row_refused(tmp_path, ros_env):
     assert not (tmp_path / "out.nc").exists()
 
 
-@pytest.mark.xfail(strict=True, reason="config.py ignores unknown keys: a misspelt optional section "
-                                       "('simulaton') silently falls back to defaults (reported to the owner)")
 def test_misspelt_optional_section_refused(tmp_path):
     from wec_twin.config import ConfigError, load_config
 

@@ -96,9 +96,16 @@ class WecModel:
         self.mass_matrix = self.multibody.rigid_body_mass_matrix() + a_inf_q
         self.mass_matrix_inv = np.linalg.inv(self.mass_matrix)
         self.hydrostatics = LinearHydrostatics(self.db.hydrostatic_stiffness)
-        self.pto = LinearDamperPTO([f.pto_damping_n_m_s for f in config.floats])
         self.angle_indices = self.multibody.angle_coordinate_indices()
         self.theta0 = np.array([j.rest_arm_angle_rad for j in joints])
+        limit = self.max_stable_pto_damping()
+        for i, f in enumerate(config.floats):
+            if f.pto_damping_n_m_s > limit:
+                raise ConfigError(
+                    f"'floats[{i}].pto_damping_n_m_s' = {f.pto_damping_n_m_s:.4g} N m s is unstable with the "
+                    f"explicit integrator at dt = {self.dt_s} s (bound {limit:.4g} N m s: B dt / I_hinge < 1)"
+                    + (f" in {config.path}" if config.path else ""))
+        self.pto = LinearDamperPTO([f.pto_damping_n_m_s for f in config.floats])
         self.radiation = self.make_radiation()
 
     def make_radiation(self):

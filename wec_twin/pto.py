@@ -17,12 +17,12 @@ class PtoDamperError(ValueError):
 class LinearDamperPTO:
     """One linear damper per hinge; damping can be changed at run time (control input)."""
 
-    def __init__(self, damping_n_m_s):
+    def __init__(self, damping_n_m_s, max_n_m_s: float = np.inf):
         self.damping_n_m_s = np.array(damping_n_m_s, dtype=float)
         self.version = 0          # incremented on every change, so solvers can refresh cached matrices
-        self.set_damping(self.damping_n_m_s)
+        self.set_damping(self.damping_n_m_s, max_n_m_s)
 
-    def set_damping(self, damping_n_m_s, max_n_m_s: float = 1e9) -> None:
+    def set_damping(self, damping_n_m_s, max_n_m_s: float = np.inf) -> None:
         """Set B_PTO per hinge; refuses non-finite, negative or absurd values with a reason."""
         value = np.asarray(damping_n_m_s, dtype=float)
         if value.shape != self.damping_n_m_s.shape:
@@ -33,7 +33,7 @@ class LinearDamperPTO:
         if np.any(value < 0):
             raise PtoDamperError("PTO damping must be >= 0 (negative damping injects energy and diverges)")
         if np.any(value > max_n_m_s):
-            raise PtoDamperError(f"PTO damping above {max_n_m_s:g} N m s makes the explicit integrator "
+            raise PtoDamperError(f"PTO damping above {max_n_m_s:.4g} N m s makes the explicit integrator "
                                  f"unstable at this time step")
         self.damping_n_m_s[:] = value
         self.version += 1
