@@ -130,3 +130,21 @@ def test_unstable_pto_damping_in_configuration_is_a_config_error(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"pto_damping_n_m_s.*unstable"):
         TwinRuntime(load_config(path))
+
+
+def test_input_behind_the_calm_water_clock_is_followed(config):
+    """Launch order: the twin starts on calm water before the wave source, whose stamps start at 0
+    while the calm clock is already at 3 s. The twin must follow the input, not reject it for ever."""
+    rt = TwinRuntime(config)
+    rt.fill_calm(rt.twin.n_prime + 100)                      # calm grid up to 3 s
+    while rt.step():
+        pass
+    reasons = [rt.add_sample(round(DT * i, 6), 0.5 * math.sin(DT * i)) for i in range(600)]
+    while rt.step():
+        pass
+    assert reasons.count("") == 600 and rt.restarts == 1
+    assert rt.primed and not rt.calm
+    assert abs(rt.input_time_s - 5.99) < 1e-9 and abs(rt.sim_time_s - (5.99 - rt.latency_s)) < 1e-9
+    level, msg = rt.take_status()
+    assert level == WARN and "calm-water clock" in msg
+    assert rt.take_status()[0] == OK                          # once primed on the input clock

@@ -17,13 +17,14 @@ Defined behaviours
 * Calm water: :meth:`fill_calm` appends still-water values to the grid (the
   node does this when input has been silent for ``wave_timeout_s``); the
   calm grid counts as the input clock, so input that resumes later continues
-  from there (samples stamped inside the calm stretch are ``out_of_order``,
-  samples more than ``restart_backwards_s`` behind it restart the twin).
+  from there; input that appears stamped at or behind the calm-water clock
+  (a wave source started after the twin began on calm water, a paused bag)
+  restarts the twin on the input clock.
   Status is WARN while on calm water and OK again with the first accepted sample.
 * A stamp jumping backwards (bag restarted), or a run of consistent samples
   more than ``max_future_s`` ahead (the wave clock jumped forward), resets the
-  twin to rest and restarts the grid at the new stamp (WARN). A lone far-future
-  sample is rejected (``future``).
+  twin to rest and restarts the grid at the new stamp (WARN, back to OK once
+  primed again). A lone far-future sample is rejected (``future``).
 * A solver failure (Newton-Raphson not converging, non-finite state) puts the
   twin in the safe state -- at rest, outputs finite -- for ``failure_hold_s``
   of simulated time (status ERROR, counted in ``solver_failures``); time keeps
@@ -38,6 +39,7 @@ Defined behaviours
 from __future__ import annotations
 
 import collections
+import math
 import time
 
 import numpy as np
@@ -72,6 +74,7 @@ class TwinRuntime:
         self.status = OK
         self.status_message = "waiting for wave input"
         self._latched = (OK, "")
+        self._ok_when_primed = False
         self.calm = False
         self.failure_hold_steps = max(1, int(round(float(failure_hold_s) / self.dt_s)))
         self._hold_left = 0
@@ -94,6 +97,20 @@ class TwinRuntime:
     # ---- input ----------------------------------------------------------------
     def add_sample(self, t_s: float, elevation_m: float) -> str:
         """Offer one wave sample; returns '' if accepted, else the rejection reason."""
+        grid_t = self.input_time_s
+        if (self.calm and grid_t is not None and math.isfinite(t_s) and t_s <= grid_t
+                and math.isfinite(elevation_m) and abs(elevation_m) <= self.filter.max_abs_elevation_m):
+            # input (re)appears behind the calm-water clock (e.g. the wave source started after the
+            # twin began on calm water): follow the input clock instead of rejecting it for ever
+            self.restarts += 1
+            self.twin.reset_to_rest()
+            self._new_grid(None)
+            self.filter.last_t_s = None
+            self.calm = False
+            self._hold_left = 0
+            self._set(WARN, f"wave input at t = {t_s:.3f} s is behind the calm-water clock: "
+                            f"twin restarted on the input clock")
+            self._ok_when_primed = True
         verdict = self.filter.check(t_s, elevation_m)
         if verdict.reason == "restart":
             self.restarts += 1
@@ -103,6 +120,7 @@ class TwinRuntime:
             self._hold_left = 0
             verdict.accepted = True
             self._set(WARN, f"wave clock jumped to t = {t_s:.3f} s: twin reset to rest")
+            self._ok_when_primed = True
         if not verdict.accepted:
             return verdict.reason
         last = self.resampler.last_sample_time_s
@@ -159,8 +177,9 @@ class TwinRuntime:
         values = [self.pending.popleft() for _ in range(self.twin.n_prime)]
         self.twin.prime(np.asarray(values), t0_s=self.resampler.t0_s)
         self.primed = True
-        if self.status_message == "waiting for wave input":
+        if self.status_message == "waiting for wave input" or (self._ok_when_primed and self.status == WARN):
             self._set(OK, "running")
+        self._ok_when_primed = False
 
     # ---- stepping ---------------------------------------------------------------
     @property
