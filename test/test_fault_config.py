@@ -67,7 +67,7 @@ CASES = {
     "malformed_yaml": (dict(text="name: single_float\nfloats: [ {radius_m: 3.0\n"), ["malformed YAML", "bad.yaml"]),
     "missing_key": (dict(edit=_delete(["environment", "rho_kg_m3"])), ["missing key 'environment.rho_kg_m3'"]),
     "misspelt_required_key": (dict(edit=lambda d: d["floats"][0].update(arm_lenght_m=d["floats"][0].pop("arm_length_m"))),
-                              ["missing key 'floats[0].arm_length_m'"]),
+                              ["unknown key(s) 'floats[0].arm_lenght_m'", "did you mean 'arm_length_m'?"]),
     "mistyped_value": (dict(edit=_set(["floats", 0, "arm_length_m"], "fourteen")),
                        ["'floats[0].arm_length_m' must be a number"]),
     "negative_mass": (dict(edit=_set(["floats", 0, "mass_kg"], -5.0e4)), ["'floats[0].mass_kg' must be > 0"]),

@@ -137,10 +137,14 @@ class _Reader:
 
     def check_known(self, known) -> None:
         """Refuse keys this section does not define (a misspelt key must not fall back to a default)."""
+        import difflib
+
         unknown = sorted(set(self.data) - set(known))
         if unknown:
+            hints = [m[0] for k in unknown for m in [difflib.get_close_matches(str(k), known, n=1)] if m]
+            hint = f"; did you mean {', '.join(repr(h) for h in hints)}?" if hints else ""
             raise ConfigError(f"unknown key(s) {', '.join(repr(self.key(k)) for k in unknown)}"
-                              f"{_where(self.source)} (known: {', '.join(sorted(known))})")
+                              f"{_where(self.source)} (known: {', '.join(sorted(known))}){hint}")
 
     def key(self, name: str) -> str:
         return f"{self.prefix}.{name}" if self.prefix else name
