@@ -92,9 +92,12 @@ class DirectExcitation:
     def force_series(self, t_s) -> np.ndarray:
         """Vectorised force for many times, (n_t, n_dof)."""
         t = np.asarray(t_s, float)
-        f = (np.exp(1j * np.outer(t, self.omega_rad_s)) @ self.coefficients).real
+        f = (np.exp(np.outer(t, 1j * self.omega_rad_s)) @ self.coefficients).real
         if self.ramp is not None:
-            f *= np.array([self.ramp(ti) for ti in t])[:, None]
+            if isinstance(self.ramp, _HalfCosineRamp):
+                f *= self.ramp.series(t)[:, None]
+            else:
+                f *= np.array([self.ramp(ti) for ti in t])[:, None]
         return f
 
 
@@ -110,6 +113,12 @@ class _HalfCosineRamp:
         if t_s <= 0.0:
             return 0.0
         return 0.5 * (1.0 - math.cos(math.pi * t_s / self.ramp_s))
+
+    def series(self, t_s) -> np.ndarray:
+        t = np.asarray(t_s, float)
+        if self.ramp_s <= 0.0:
+            return np.ones_like(t)
+        return 0.5 * (1.0 - np.cos(np.pi * np.clip(t, 0.0, self.ramp_s) / self.ramp_s))
 
 
 def excitation_impulse_response(db, tau_s, direction_rad: float = 0.0, gauge_x_m: float = 0.0,

@@ -98,13 +98,17 @@ class Twin:
         self._initialize(t0_s, self.elevation_excitation.force())
 
     # ---- stepping -------------------------------------------------------------
-    def step(self, elevation_m: float | None = None):
-        """Advance one dt. Elevation mode: ``elevation_m`` is the grid sample latency_s ahead."""
+    def step(self, elevation_m: float | None = None, excitation_bem=None):
+        """Advance one dt. Elevation mode: ``elevation_m`` is the grid sample latency_s ahead.
+
+        Direct mode: ``excitation_bem`` may supply the excitation at t + dt precomputed
+        (batch runs evaluate it for many steps at once with ``direct.force_series``).
+        """
         if not self._primed:
             raise RuntimeError("elevation mode: call prime() with the first n_prime samples first")
-        t_next = self.integrator.t_s + self.dt_s
         if self.excitation_mode == "direct":
-            f_exc = self.direct.force(t_next)
+            f_exc = excitation_bem if excitation_bem is not None else self.direct.force(self.integrator.t_s
+                                                                                        + self.dt_s)
         else:
             self.elevation_excitation.push(elevation_m)
             f_exc = self.elevation_excitation.force()
@@ -237,20 +241,37 @@ def run_batch(config, duration_s: float | None = None, excitation: str = "direct
         feed = grid[twin.n_prime:]
     out.elevation_m[:] = wave.elevation_m(np.arange(n + 1) * dt, gauge_x)
 
-    def record(i):
-        out.t_s[i] = twin.t_s
-        out.theta_rad[i] = twin.theta_rad
-        out.theta_dot_rad_s[i] = twin.theta_dot_rad_s
-        out.theta_ddot_rad_s2[i] = twin.theta_ddot_rad_s2
-        out.hinge_force_n[i] = twin.hinge_force_n
-        out.pto_moment_n_m[i] = twin.pto_moment_n_m
-        out.pto_power_w[i] = twin.pto_power_w
-
-    record(0)
+    # the loop stores the integrator's state only; outputs are derived vectorised afterwards
+    integ, model = twin.integrator, twin.model
+    q = np.empty((n + 1, model.n_coords))
+    qd = np.empty_like(q)
+    qdd = np.empty_like(q)
+    lam = np.empty((n + 1, integ.lam.size))
+    t = out.t_s
+    q[0], qd[0], qdd[0], lam[0], t[0] = integ.q, integ.qd, integ.qdd, integ.lam, integ.t_s
+    pos_res, vel_res, newton = out.position_residual_m, out.velocity_residual_m_s, out.newton_iterations
+    chunk = 4096
+    forces = None
     for i in range(1, n + 1):
-        info = twin.step(None if excitation == "direct" else feed[i - 1])
-        record(i)
-        out.position_residual_m[i] = info.position_residual_m
-        out.velocity_residual_m_s[i] = info.velocity_residual_m_s
-        out.newton_iterations[i] = info.newton_iterations
+        if excitation == "direct":
+            k = (i - 1) % chunk
+            if k == 0:
+                # the same step times as the integrator's running sum t += dt
+                steps = np.full(min(chunk, n + 1 - i), dt)
+                steps[0] += integ.t_s
+                forces = twin.direct.force_series(np.cumsum(steps))
+            info = twin.step(excitation_bem=forces[k])
+        else:
+            info = twin.step(feed[i - 1])
+        q[i], qd[i], qdd[i], lam[i], t[i] = integ.q, integ.qd, integ.qdd, integ.lam, integ.t_s
+        pos_res[i], vel_res[i], newton[i] = info.position_residual_m, info.velocity_residual_m_s, \
+            info.newton_iterations
+    angles = model.angle_indices
+    out.theta_rad[:] = model.theta0 + q[:, angles]
+    out.theta_dot_rad_s[:] = qd[:, angles]
+    out.theta_ddot_rad_s2[:] = qdd[:, angles]
+    out.hinge_force_n[:] = lam.reshape(n + 1, nj, 2)
+    b_pto = model.pto.damping_n_m_s
+    out.pto_moment_n_m[:] = -b_pto * out.theta_dot_rad_s
+    out.pto_power_w[:] = b_pto * out.theta_dot_rad_s ** 2
     return out
