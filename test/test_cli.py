@@ -1,0 +1,52 @@
+"""The wec-twin command line: simulate and rao produce their files; errors are one clear line."""
+import subprocess
+import sys
+
+import numpy as np
+
+from conftest import CONFIG_DIR
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "wec_twin.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_simulate_writes_time_series(tmp_path):
+    out = cli("simulate", CONFIG_DIR / "two_floats.yaml", "--duration", "20", "-o", tmp_path / "run.npz")
+    assert out.returncode == 0, out.stderr
+    assert "hinge_2" in out.stdout and "real time" in out.stdout
+    data = np.load(tmp_path / "run.npz", allow_pickle=False)
+    assert data["theta_rad"].shape == (2001, 2)
+    assert data["hinge_force_n"].shape == (2001, 2, 2)
+    assert np.all(np.isfinite(data["hinge_force_n"]))
+    csv = cli("simulate", CONFIG_DIR / "single_float.yaml", "--duration", "5", "--wave-type", "jonswap",
+              "--hs", "2", "--tp", "6", "-o", tmp_path / "run.csv")
+    assert csv.returncode == 0, csv.stderr
+    header = (tmp_path / "run.csv").read_text().splitlines()[0]
+    assert header.startswith("t_s,elevation_m,hinge_1.theta_rad")
+
+
+def test_classical_and_elevation_modes_run():
+    for extra in (["--method", "classical"], ["--excitation", "elevation"]):
+        out = cli("simulate", CONFIG_DIR / "single_float.yaml", "--duration", "10", *extra)
+        assert out.returncode == 0, out.stderr
+
+
+def test_rao_table_and_figures(tmp_path):
+    out = cli("rao", CONFIG_DIR / "two_floats.yaml", "-o", tmp_path, "-n", "40")
+    assert out.returncode == 0, out.stderr
+    table = np.loadtxt(tmp_path / "two_floats_rao.csv", delimiter=",", skiprows=1)
+    assert table.shape == (40, 11)
+    for name in ("two_floats_rao.png", "two_floats_hinge_force.png"):
+        png = (tmp_path / name).read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert "RAO peak" in out.stdout and "Ogilvie" in out.stdout
+
+
+def test_bad_input_is_one_clear_line(tmp_path):
+    out = cli("simulate", tmp_path / "missing.yaml")
+    assert out.returncode == 2 and "configuration file not found" in out.stderr
+    assert "Traceback" not in out.stderr
+    out = cli("simulate", CONFIG_DIR / "single_float.yaml", "--duration", "1", "--dt", "0.5")
+    assert out.returncode == 2 and "'simulation.dt_s' must be <= 0.1" in out.stderr
