@@ -21,6 +21,13 @@ two-loop procedure of Shabana & Hussein (2009):
 
 The solver takes a model (:class:`wec_twin.model.WecModel`) and works for
 any number of bodies and joints.
+
+Kernels: the fast step (floats pinned to the platform) runs either as numpy
+(the reference implementation, :meth:`AugmentedNewmark._fast_step`) or as one
+numba-compiled call (:func:`wec_twin.accelerated.fast_step_kernel`, the same
+equations), selected by :attr:`AugmentedNewmark.step_kernel` (default from the
+environment variable ``WEC_TWIN_KERNEL`` = numpy | numba | auto, see
+:mod:`wec_twin.accelerated`). The general path is numpy only.
 """
 from __future__ import annotations
 
@@ -30,6 +37,7 @@ import numpy as np
 
 from scipy.linalg import lapack
 
+from . import accelerated
 from .multibody import COORDS_PER_BODY, coordinate_partition
 
 _dpotrf = lapack.dpotrf
@@ -68,7 +76,17 @@ class AugmentedNewmark:
         self.t_s = 0.0
         self._q_force = np.zeros(n)
         self._memory = np.zeros(n)
+        self._kernel = accelerated.default_kernel()
         self._setup_fast_path()
+
+    @property
+    def step_kernel(self) -> str:
+        """'numpy' (reference) or 'numba' (compiled fast step); settable, 'auto' resolves."""
+        return self._kernel
+
+    @step_kernel.setter
+    def step_kernel(self, value) -> None:
+        self._kernel = accelerated.resolve_kernel(value, "AugmentedNewmark.step_kernel")
 
     # ---- fast path -------------------------------------------------------------
     def _setup_fast_path(self):
@@ -105,6 +123,14 @@ class AugmentedNewmark:
         self._rx_rz = np.zeros(mb.n_constraints)
         self._residual = np.zeros(mb.n_constraints)
         self._hinge_xz = np.ravel(np.column_stack([self._hinge_x, self._hinge_z]))
+        # compiled kernel: constant geometry (+ r_x, r_z work rows) and scratch arrays, allocated once
+        nc = mb.n_constraints
+        self._k_geom = np.zeros((6, n_b))
+        self._k_geom[0], self._k_geom[1] = self._offset_x, self._offset_z
+        self._k_geom[2], self._k_geom[3] = self._hinge_x, self._hinge_z
+        self._k_work = np.zeros((5, max(n, 2 * nc)))
+        self._k_minv_jt = np.zeros((n, nc))
+        self._k_chol = np.zeros((nc, nc))
         self.refresh_damping()
 
     def refresh_damping(self) -> None:
@@ -125,6 +151,8 @@ class AugmentedNewmark:
         self._minv_stiffness = np.ascontiguousarray(minv @ self._stiffness_q)
         self._minv_sign = np.ascontiguousarray(minv * s[None, :])
         self._minv_stiffness_rest = self._minv_stiffness @ self.model.q_rest
+        self._k_mats = np.ascontiguousarray(np.stack([minv, self._minv_sign, self._minv_stiffness,
+                                                      self._minv_damping]))
         self._pto_version = self.model.pto.version
 
     def _kinematics(self, q):
@@ -248,9 +276,33 @@ class AugmentedNewmark:
         mem = np.zeros(self.model.n_coords) if memory_bem is None else memory_bem
         self.qdd, self.lam = self.accelerations(self.q, self.qd, excitation_bem, mem)
 
+    def _fast_step_compiled(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+        """:meth:`_fast_step` as one numba call (:func:`wec_twin.accelerated.fast_step_kernel`).
+
+        Same equations, same outputs: new arrays ``q, qd, qdd, lam`` each step
+        (callers may hold views of the previous ones), the scratch arrays are
+        allocated once.
+        """
+        if self._pto_version != self.model.pto.version:
+            self.refresh_damping()
+        n = self.q.size
+        q_new, qd_new, qdd_new = np.empty(n), np.empty(n), np.empty(n)
+        lam_new = np.empty(self.lam.size)
+        status, pos_res, vel_res = accelerated.fast_step_kernel(
+            self.dt_s, self._k_mats, self._minv_stiffness_rest, self._k_geom, self.q, self.qd, self.qdd,
+            excitation_next_bem, memory_next_bem, q_new, qd_new, qdd_new, lam_new, self._k_work,
+            self._k_minv_jt, self._k_chol)
+        if status:
+            raise np.linalg.LinAlgError("constraint Schur complement is not positive definite")
+        self.q, self.qd, self.qdd, self.lam = q_new, qd_new, qdd_new, lam_new
+        self.t_s += self.dt_s
+        return StepInfo(1, pos_res, vel_res)
+
     def step(self, excitation_next_bem, memory_next_bem) -> StepInfo:
         """Advance one step to t + dt with the excitation and memory history forces at t + dt."""
         if self.fast:
+            if self._kernel == "numba":
+                return self._fast_step_compiled(excitation_next_bem, memory_next_bem)
             return self._fast_step(excitation_next_bem, memory_next_bem)
         return self.step_general(excitation_next_bem, memory_next_bem)
 

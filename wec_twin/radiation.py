@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import accelerated
+
 
 def damping_tail_exponents(omega_rad_s, radiation_damping, n_fit: int = 6, p_min: float = 2.0,
                            p_max: float = 8.0) -> np.ndarray:
@@ -102,6 +104,12 @@ class ConvolutionRadiation:
     velocity; ``history_force()`` then returns the part of the memory force at
     the next step due to stored velocities (N), and the total memory force at
     the next step is ``history_force() - instantaneous_damping @ u_dot_next``.
+
+    :attr:`step_kernel` ('numpy' reference or 'numba', default from ``WEC_TWIN_KERNEL``,
+    see :mod:`wec_twin.accelerated`): with numba, ``push`` is one compiled call
+    that also evaluates the history force for the next step, and
+    ``history_force()`` returns it (the same value: it depends on the stored
+    velocities only).
     """
 
     def __init__(self, omega_rad_s, radiation_damping, dt_s: float, kernel_duration_s: float,
@@ -137,13 +145,37 @@ class ConvolutionRadiation:
         self._active_velocity = np.zeros(na)
         self._active_force = np.zeros(na)
         self._force = np.zeros(self.n_dof)
+        self._buffer_flat = self._buffer.reshape(-1)             # a view: the compiled kernel's buffer
+        self.step_kernel = accelerated.default_kernel()
+
+    @property
+    def step_kernel(self) -> str:
+        """'numpy' (reference) or 'numba' (compiled push + history force); settable, 'auto' resolves."""
+        return self._kernel
+
+    @step_kernel.setter
+    def step_kernel(self, value) -> None:
+        self._kernel = accelerated.resolve_kernel(value, "ConvolutionRadiation.step_kernel")
+        if self._kernel == "numba":
+            self._refresh_history_force()
+
+    def _refresh_history_force(self) -> None:
+        accelerated.convolution_history_kernel(self._buffer_flat, self._pos, self.n_lags, self.active_dofs,
+                                               self._history_matrix, self._active_force, self._force)
 
     def reset(self) -> None:
         self._buffer[:] = 0.0
         self._pos = self.n_lags - 1
+        if self._kernel == "numba":
+            self._refresh_history_force()
 
     def push(self, u_dot) -> None:
         """Append the newest velocity (n_dof,) in the BEM DOFs (m/s, rad/s)."""
+        if self._kernel == "numba":
+            self._pos = accelerated.convolution_push_kernel(
+                self._buffer_flat, self._pos, self.n_lags, u_dot, self.active_dofs, self._history_matrix,
+                self._active_velocity, self._active_force, self._force)
+            return
         self._pos += 1
         if self._pos == self.n_lags:
             self._pos = 0
@@ -154,8 +186,11 @@ class ConvolutionRadiation:
     def history_force(self) -> np.ndarray:
         """-sum_{k>=1} W_k^T u_dot_{n+1-k} (n_dof,), N: memory force at the next step from stored velocities.
 
-        Returns an internal buffer (overwritten by the next call).
+        Returns an internal buffer (overwritten by the next call; with the numba
+        kernel by the next ``push``/``reset``).
         """
+        if self._kernel == "numba":
+            return self._force
         window = self._buffer[self._pos + 1:self._pos + 1 + self.n_lags].reshape(-1)
         np.dot(self._history_matrix, window, out=self._active_force)
         self._force[self.active_dofs] = -self._active_force

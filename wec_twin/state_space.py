@@ -75,6 +75,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import accelerated
 from .radiation import retardation_kernel
 
 
@@ -154,6 +155,11 @@ class StateSpaceRadiation:
     with the step's final velocity (BEM DOFs); ``history_force()`` is then
     the memory force at the next step due to past velocities (N), and the
     total memory force is ``history_force() - instantaneous_damping @ u_dot_next``.
+
+    :attr:`step_kernel` ('numpy' reference or 'numba', default from ``WEC_TWIN_KERNEL``,
+    see :mod:`wec_twin.accelerated`): with numba, ``push`` is one compiled call
+    (recursion and the history force for the next step) and ``history_force()``
+    returns that force.
     """
 
     def __init__(self, dt_s, n_dof, active_dofs, poles_rad_s, input_of_mode, residues, kernel_duration_s,
@@ -204,6 +210,25 @@ class StateSpaceRadiation:
         self._force = np.zeros(self.n_dof)
         self._contiguous_active = bool(na == self.n_dof)
         self.impedance_error = impedance_error
+        self._lam_ri = self._lam.view(np.float64)                   # interleaved (re, im) for the kernel
+        self._lam_dt_ri = self._lam_dt.view(np.float64)
+        self.step_kernel = accelerated.default_kernel()
+
+    @property
+    def step_kernel(self) -> str:
+        """'numpy' (reference) or 'numba' (compiled recursion + history force); settable, 'auto' resolves."""
+        return self._kernel
+
+    @step_kernel.setter
+    def step_kernel(self, value) -> None:
+        self._kernel = accelerated.resolve_kernel(value, "StateSpaceRadiation.step_kernel")
+        if self._kernel == "numba":
+            self._compiled_push(self._active_velocity, False)
+
+    def _compiled_push(self, u_dot, update: bool) -> None:
+        accelerated.state_space_push_kernel(self._xr, self._lam_ri, self._lam_dt_ri, u_dot, self.active_dofs,
+                                            self.input_of_mode, self._out_matrix, self._active_velocity,
+                                            self._active_force, self._force, update)
 
     # ---- fitting -------------------------------------------------------------------
     @classmethod
@@ -310,9 +335,14 @@ class StateSpaceRadiation:
     # ---- the recursion -------------------------------------------------------------------
     def reset(self) -> None:
         self._x[:] = 0.0
+        if self._kernel == "numba":
+            self._compiled_push(self._active_velocity, False)
 
     def push(self, u_dot) -> None:
         """Append the newest velocity (n_dof,) in the BEM DOFs: x <- lambda (x + dt u_j)."""
+        if self._kernel == "numba":
+            self._compiled_push(u_dot, True)
+            return
         np.take(u_dot, self.active_dofs, out=self._active_velocity)
         np.take(self._active_velocity, self.input_of_mode, out=self._u_modes)
         x = self._x
@@ -322,6 +352,8 @@ class StateSpaceRadiation:
 
     def history_force(self) -> np.ndarray:
         """-Re(C x) (n_dof,), N: memory force at the next step from past velocities (internal buffer)."""
+        if self._kernel == "numba":
+            return self._force
         np.dot(self._out_matrix, self._xr, out=self._active_force)
         self._force[self.active_dofs] = self._active_force
         return self._force

@@ -1,0 +1,313 @@
+"""Optional compiled step kernels (numba) and the numpy/numba kernel selection.
+
+The numpy implementation in :mod:`wec_twin.integrators`, :mod:`wec_twin.radiation`
+and :mod:`wec_twin.state_space` is the **reference**. This module holds the same
+equations as numba-compiled functions, so that one step of a headless run costs
+a few compiled calls instead of ~40 small numpy calls (whose Python overhead,
+not their arithmetic, limits the numpy path to ~100-250x real time; see
+``docs/performance.md``). Results agree with the numpy path to rounding
+(``test/test_accelerated.py``: 1e-12 relative over 2000 steps).
+
+Selection
+---------
+* Environment variable ``WEC_TWIN_KERNEL`` = ``numpy`` | ``numba`` | ``auto``
+  (default ``auto``: numba when it is importable, else numpy). It is read when an
+  integrator or a radiation object is built.
+* Per object: ``AugmentedNewmark.step_kernel``, ``ConvolutionRadiation.step_kernel`` and
+  ``StateSpaceRadiation.step_kernel`` (attributes, settable at any time to
+  ``'numpy'``, ``'numba'`` or ``'auto'``). :func:`set_kernel` sets all three of a twin.
+* ``numba`` requested (variable or attribute) while numba is not importable is
+  refused with :class:`KernelError` naming where it was requested; ``auto``
+  falls back to numpy silently.
+
+What is compiled
+----------------
+* :func:`fast_step_kernel`: the whole fast step of
+  :meth:`wec_twin.integrators.AugmentedNewmark._fast_step` (floats pinned to
+  the platform): Newmark predictor, kinematics, the one-iteration
+  Newton-Raphson correction of the translations, the Schur complement
+  ``C_q M^-1 C_q^T`` from the structure of the Jacobian, its Cholesky factor,
+  the two velocity evaluations (projection, ``M^-1 Q``, constraint solve) and the
+  residuals. The general path (:meth:`step_general`) stays numpy.
+* :func:`convolution_push_kernel`: ring-buffer push of the newest velocity and
+  the history force for the next step (one BLAS matrix-vector product).
+* :func:`state_space_push_kernel`: the modal recursion ``x <- lambda (x + dt u)``
+  and the history force ``-Re(C x)`` for the next step.
+
+The radiation kernels evaluate the history force when the history changes
+(``push``/``reset``) and ``history_force()`` returns it: the force depends on
+the stored history only, so this is the same number at the same time.
+
+No array is allocated inside the kernels; work arrays are allocated once by the
+owning object. JIT compilation is cached (``cache=True``) in ``__pycache__``
+beside this file (numba falls back to a per-user cache directory when that is
+not writable; ``NUMBA_CACHE_DIR`` overrides it).
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+ENV_VAR = "WEC_TWIN_KERNEL"
+CHOICES = ("numpy", "numba", "auto")
+
+try:                                   # optional accelerator
+    import numba as _numba
+    NUMBA_IMPORT_ERROR = None
+except Exception as exc:               # ImportError, or a numba/numpy version mismatch
+    _numba = None
+    NUMBA_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
+
+
+class KernelError(ValueError):
+    """A kernel choice that is unknown or not available."""
+
+
+def numba_available() -> bool:
+    return _numba is not None
+
+
+def numba_version() -> str | None:
+    return getattr(_numba, "__version__", None)
+
+
+def resolve_kernel(value, source: str = "kernel") -> str:
+    """'numpy' or 'numba' for a choice in :data:`CHOICES` (``source`` names it in errors)."""
+    choice = str(value).strip().lower()
+    if choice == "auto":
+        return "numba" if _numba is not None else "numpy"
+    if choice == "numpy":
+        return "numpy"
+    if choice == "numba":
+        if _numba is None:
+            raise KernelError(f"{source} = 'numba' but numba is not importable ({NUMBA_IMPORT_ERROR}); "
+                              f"install numba (pip install numba) or choose 'numpy' or 'auto'")
+        return "numba"
+    raise KernelError(f"{source} must be one of {', '.join(CHOICES)}; got {value!r}")
+
+
+def default_kernel() -> str:
+    """The kernel selected by ``WEC_TWIN_KERNEL`` (default ``auto``)."""
+    value = os.environ.get(ENV_VAR, "").strip() or "auto"
+    return resolve_kernel(value, f"environment variable {ENV_VAR}")
+
+
+def set_kernel(twin, kernel: str) -> str:
+    """Select ``kernel`` for a :class:`wec_twin.simulation.Twin`'s integrator and radiation; returns it."""
+    twin.integrator.step_kernel = kernel
+    if hasattr(twin.radiation, "step_kernel"):
+        twin.radiation.step_kernel = kernel
+    return twin.integrator.step_kernel
+
+
+# ---------------------------------------------------------------------------------------
+# kernels (defined only when numba is importable)
+# ---------------------------------------------------------------------------------------
+fast_step_kernel = None
+convolution_push_kernel = None
+state_space_push_kernel = None
+
+if _numba is not None:
+    _jit = _numba.njit(cache=True, nogil=True)
+
+    @_jit
+    def _velocity_solve(qd, minv_q_static, minv_damping, minv_jt, chol, rx, rz, minv_q, rhs, lam):
+        """Project qd on C_q qd = 0 (in place), then qdd (in ``minv_q``) and lambda (``lam``).
+
+        The equations of ``solve`` in ``AugmentedNewmark._fast_step``.
+        """
+        n = qd.size
+        nb = rx.size
+        nc = lam.size
+        for b in range(nb):
+            w = qd[3 * b + 2]
+            qd[3 * b] = rz[b] * w
+            qd[3 * b + 1] = -rx[b] * w
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += minv_damping[i, j] * qd[j]
+            minv_q[i] = minv_q_static[i] - acc
+        for b in range(nb):
+            w = qd[3 * b + 2]
+            w2 = w * w
+            rhs[2 * b] = (minv_q[3 * b] - rz[b] * minv_q[3 * b + 2]) - rx[b] * w2
+            rhs[2 * b + 1] = (minv_q[3 * b + 1] + rx[b] * minv_q[3 * b + 2]) - rz[b] * w2
+        # S lam = rhs with S = U^T U (U upper, in chol): forward then backward substitution
+        for i in range(nc):
+            acc = rhs[i]
+            for k in range(i):
+                acc -= chol[k, i] * lam[k]
+            lam[i] = acc / chol[i, i]
+        for i in range(nc - 1, -1, -1):
+            acc = lam[i]
+            for k in range(i + 1, nc):
+                acc -= chol[i, k] * lam[k]
+            lam[i] = acc / chol[i, i]
+        for i in range(n):
+            acc = 0.0
+            for c in range(nc):
+                acc += minv_jt[i, c] * lam[c]
+            minv_q[i] -= acc
+
+    @_jit
+    def fast_step_kernel(dt, mats, minv_stiffness_rest, geom, q, qd, qdd, excitation, memory,
+                         q_new, qd_new, qdd_new, lam_new, work, minv_jt, chol):
+        """One fast step; returns (status, position residual m, velocity residual m/s).
+
+        ``mats`` (4, n, n): M^-1, M^-1 S, M^-1 K, M^-1 D; ``geom`` (6, n_b): body-point
+        offsets x, z, hinge x, z, and work rows for r_x, r_z; ``work`` (5, n) and
+        ``minv_jt`` (n, nc), ``chol`` (nc, nc) are scratch. status 1: the Schur
+        complement is not positive definite (nothing in the outputs is valid).
+        """
+        n = q.size
+        nb = n // 3
+        nc = 2 * nb
+        minv = mats[0]
+        minv_sign = mats[1]
+        minv_stiffness = mats[2]
+        minv_damping = mats[3]
+        offset_x = geom[0]
+        offset_z = geom[1]
+        hinge_x = geom[2]
+        hinge_z = geom[3]
+        rx = geom[4]
+        rz = geom[5]
+        minv_q_static = work[0]
+        qd_pred = work[1]
+        qdd_pred = work[2]
+        force = work[3]
+        rhs_lam = work[4]
+        rhs = rhs_lam[:nc]
+        half_dt2 = 0.5 * dt * dt
+        # outer loop: explicit Newmark predictor
+        for i in range(n):
+            q_new[i] = (q[i] + dt * qd[i]) + half_dt2 * qdd[i]
+        # kinematics, inner loop: translations from C(q) = 0 (exact in one iteration)
+        for b in range(nb):
+            psi = q_new[3 * b + 2]
+            c = np.cos(psi)
+            s = np.sin(psi)
+            rx[b] = c * offset_x[b] - s * offset_z[b]
+            rz[b] = s * offset_x[b] + c * offset_z[b]
+            q_new[3 * b] = hinge_x[b] - rx[b]
+            q_new[3 * b + 1] = hinge_z[b] - rz[b]
+        # M^-1 C_q^T: Jacobian rows (2b) = e_x - r_z e_psi, (2b+1) = e_z + r_x e_psi of body b
+        for i in range(n):
+            for b in range(nb):
+                minv_jt[i, 2 * b] = minv[i, 3 * b] - rz[b] * minv[i, 3 * b + 2]
+                minv_jt[i, 2 * b + 1] = minv[i, 3 * b + 1] + rx[b] * minv[i, 3 * b + 2]
+        # upper triangle of S = C_q M^-1 C_q^T, then its Cholesky factor in place (S = U^T U)
+        for b in range(nb):
+            for col in range(2 * b, nc):
+                chol[2 * b, col] = minv_jt[3 * b, col] - rz[b] * minv_jt[3 * b + 2, col]
+                if col >= 2 * b + 1:
+                    chol[2 * b + 1, col] = minv_jt[3 * b + 1, col] + rx[b] * minv_jt[3 * b + 2, col]
+        for j in range(nc):
+            acc = chol[j, j]
+            for k in range(j):
+                acc -= chol[k, j] * chol[k, j]
+            if not acc > 0.0:
+                return 1, np.nan, np.nan
+            d = np.sqrt(acc)
+            chol[j, j] = d
+            for i in range(j + 1, nc):
+                acc = chol[j, i]
+                for k in range(j):
+                    acc -= chol[k, j] * chol[k, i]
+                chol[j, i] = acc / d
+        # M^-1 Q at fixed velocity: M^-1 S (F_exc + F_mem) - M^-1 K q + M^-1 K q_rest
+        for i in range(n):
+            force[i] = excitation[i] + memory[i]
+        for i in range(n):
+            a = 0.0
+            for j in range(n):
+                a += minv_sign[i, j] * force[j]
+            k = 0.0
+            for j in range(n):
+                k += minv_stiffness[i, j] * q_new[j]
+            minv_q_static[i] = (a - k) + minv_stiffness_rest[i]
+        # predicted velocity, its accelerations; trapezoidal velocity update; final evaluation
+        for i in range(n):
+            qd_pred[i] = qd[i] + dt * qdd[i]
+        _velocity_solve(qd_pred, minv_q_static, minv_damping, minv_jt, chol, rx, rz, qdd_pred, rhs,
+                        rhs_lam[nc:2 * nc])
+        half_dt = 0.5 * dt
+        for i in range(n):
+            qd_new[i] = ((qdd[i] + qdd_pred[i]) * half_dt) + qd[i]
+        _velocity_solve(qd_new, minv_q_static, minv_damping, minv_jt, chol, rx, rz, qdd_new, rhs, lam_new)
+        # residuals C(q) and C_q qd (NaN propagates)
+        pos = 0.0
+        vel = 0.0
+        for b in range(nb):
+            ex = abs((q_new[3 * b] + rx[b]) - hinge_x[b])
+            ez = abs((q_new[3 * b + 1] + rz[b]) - hinge_z[b])
+            vx = abs(qd_new[3 * b] - rz[b] * qd_new[3 * b + 2])
+            vz = abs(qd_new[3 * b + 1] + rx[b] * qd_new[3 * b + 2])
+            if ex > pos or ex != ex:
+                pos = ex
+            if ez > pos or ez != ez:
+                pos = ez
+            if vx > vel or vx != vx:
+                vel = vx
+            if vz > vel or vz != vz:
+                vel = vz
+        return 0, pos, vel
+
+    @_jit
+    def convolution_push_kernel(buffer_flat, pos, n_lags, u_dot, active_dofs, history_matrix,
+                                active_velocity, active_force, force):
+        """Ring-buffer push of u_dot (active DOFs) and the history force for the next step.
+
+        ``buffer_flat`` is the (2 n_lags, n_active) ring buffer flattened; returns the new
+        write position. ``force[active] = -history_matrix @ window`` (inactive entries untouched).
+        """
+        na = active_dofs.size
+        pos += 1
+        if pos == n_lags:
+            pos = 0
+        for a in range(na):
+            v = u_dot[active_dofs[a]]
+            active_velocity[a] = v
+            buffer_flat[pos * na + a] = v
+            buffer_flat[(pos + n_lags) * na + a] = v
+        start = (pos + 1) * na
+        window = buffer_flat[start:start + n_lags * na]
+        np.dot(history_matrix, window, active_force)
+        for a in range(na):
+            force[active_dofs[a]] = -active_force[a]
+        return pos
+
+    @_jit
+    def convolution_history_kernel(buffer_flat, pos, n_lags, active_dofs, history_matrix, active_force, force):
+        """The history force of the current ring buffer (after a reset)."""
+        na = active_dofs.size
+        start = (pos + 1) * na
+        window = buffer_flat[start:start + n_lags * na]
+        np.dot(history_matrix, window, active_force)
+        for a in range(na):
+            force[active_dofs[a]] = -active_force[a]
+
+    @_jit
+    def state_space_push_kernel(xr, lam_ri, lam_dt_ri, u_dot, active_dofs, input_of_mode, out_matrix,
+                                active_velocity, active_force, force, update):
+        """x <- lambda x + lambda dt u_j(m) (if ``update``), then force[active] = out_matrix @ [Re x, Im x].
+
+        ``xr``, ``lam_ri``, ``lam_dt_ri``: complex arrays viewed as interleaved (re, im) float64.
+        """
+        na = active_dofs.size
+        if update:
+            for a in range(na):
+                active_velocity[a] = u_dot[active_dofs[a]]
+            for m in range(input_of_mode.size):
+                u = active_velocity[input_of_mode[m]]
+                xre = xr[2 * m]
+                xim = xr[2 * m + 1]
+                lre = lam_ri[2 * m]
+                lim = lam_ri[2 * m + 1]
+                xr[2 * m] = (xre * lre - xim * lim) + lam_dt_ri[2 * m] * u
+                xr[2 * m + 1] = (xre * lim + xim * lre) + lam_dt_ri[2 * m + 1] * u
+        np.dot(out_matrix, xr, active_force)
+        for a in range(na):
+            force[active_dofs[a]] = active_force[a]
