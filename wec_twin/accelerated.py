@@ -208,7 +208,7 @@ if _numba is not None:
             acc = chol[j, j]
             for k in range(j):
                 acc -= chol[k, j] * chol[k, j]
-            if not acc > 0.0:
+            if acc <= 0.0:                   # as LAPACK potrf (a NaN passes and propagates)
                 return 1, np.nan, np.nan
             d = np.sqrt(acc)
             chol[j, j] = d
