@@ -17,7 +17,7 @@ from wec_twin.hydro_generate import build_database
 def main(argv):
     cfg = argv[1] if len(argv) > 1 else "config/single_float.yaml"
     resolutions = [int(a) for a in argv[2:]] or [6, 8, 10, 14, 20]
-    omega = np.array([0.4, 0.8, 1.0, 1.2, 1.6, 2.4, 3.5, 5.0])
+    omega = np.array([0.4, 0.8, 1.0, 1.2, 1.6, 2.4, 3.2, 4.0])
     dbs = {}
     for res in resolutions:
         t0 = time.perf_counter()

@@ -61,11 +61,17 @@ def test_single_float_haskind_relation():
     h = db.water_depth_m
     cg = w / (2 * k) * (1 + 2 * k * h / np.sinh(2 * k * h))
     x = db.excitation_at_direction(0.0)
-    band = (w >= 0.4) & (w <= 3.0)
     b33 = k * np.abs(x[:, 1]) ** 2 / (4 * db.rho_kg_m3 * db.g_m_s2 * cg)
     b11 = k * np.abs(x[:, 0]) ** 2 / (8 * db.rho_kg_m3 * db.g_m_s2 * cg)
-    assert np.allclose(b33[band], db.radiation_damping[band, 1, 1], rtol=0.06)
-    assert np.allclose(b11[band], db.radiation_damping[band, 0, 0], rtol=0.05)
+    b = db.radiation_damping
+    # where the damping is significant (0.4..2.5 rad/s): within 5 %
+    band = (w >= 0.4) & (w <= 2.5)
+    assert np.allclose(b33[band], b[band, 1, 1], rtol=0.05)
+    assert np.allclose(b11[band], b[band, 0, 0], rtol=0.05)
+    # everywhere: within 5 % of the peak damping (radiation and diffraction are independent solves;
+    # measured 3.0 % heave, 4.5 % surge)
+    assert np.max(np.abs(b33 - b[:, 1, 1])) < 0.05 * b[:, 1, 1].max()
+    assert np.max(np.abs(b11 - b[:, 0, 0])) < 0.05 * b[:, 0, 0].max()
 
 
 def test_single_float_heave_against_hemisphere_theory():

@@ -34,6 +34,8 @@ def add_hydro_subparser(subparsers) -> argparse.ArgumentParser:
     b.add_argument("--wamit", metavar="PREFIX", help="convert WAMIT files PREFIX.1/.3/.hst instead of solving")
     b.add_argument("--ulen", type=float, default=1.0, help="WAMIT length scale ULEN, m (default 1)")
     b.add_argument("--capytaine", metavar="NC", help="convert a Capytaine NetCDF dataset instead of solving")
+    b.add_argument("--refresh-inf", action="store_true",
+                   help="only recompute A_inf of the existing output database (one BEM matrix)")
     b.add_argument("--quiet", action="store_true", help="no progress output")
     b.set_defaults(func=_cmd_build)
     i = sub.add_parser("info", help="print a summary of a database (NetCDF)")
@@ -54,7 +56,11 @@ def _cmd_build(args) -> int:
     env = cfg.environment
     if args.wamit and args.capytaine:
         raise HydroDatabaseError("give at most one of --wamit and --capytaine")
-    if args.wamit:
+    if args.refresh_inf:
+        from wec_twin.hydro_database import load_netcdf
+        from wec_twin.hydro_generate import refresh_added_mass_inf
+        db = refresh_added_mass_inf(load_netcdf(out), cfg, args.mesh_resolution)
+    elif args.wamit:
         from wec_twin.wamit_io import load_wamit
         db = load_wamit(args.wamit, names, centres, env.rho_kg_m3, env.g_m_s2, args.ulen,
                         water_depth_m=env.water_depth_m, body_radii_m=radii)

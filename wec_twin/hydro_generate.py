@@ -17,14 +17,17 @@ centre = float centre, Pitch about +y), diffraction (+ Froude-Krylov) for the
 requested wave directions (default 0 rad, i.e. waves towards +x).
 
 Infinite frequency: Capytaine 3.0 solves ``omega = inf`` in finite depth with
-its Python Prony decomposition (``finite_depth_prony_decomposition_method=
-'python'``, the default). With the lid panels present, that finite-depth
-``omega = inf`` solve was found to be wrong (heave A_inf 6 % low and
-mesh-dependent, 0.478 vs 0.508 rho V for a hemisphere), while without the lid
-it agrees with the deep-water solve to 0.3 %. The interior (irregular-frequency)
-problem has no eigenvalue at omega = inf (the free surface is phi = 0 there), so
-the lid is not needed: the omega = inf problems are solved on the hull mesh
-without lid, in the configured depth. See docs/hydro.md.
+its Python Prony decomposition of the finite-depth Green function, but (a) with
+lid panels present that solve is wrong (heave A_inf 4-6 % low, mesh-dependent)
+and (b) even without lid it is not reproducible: the Prony fit randomises its
+sample points (``capytaine.tools.prony_decomposition.RNG``, unseeded) and
+heave A_inf moved by 0.2-1 % between identical runs, while finite-frequency
+results move by ~1e-5 only. The ``omega = inf`` problems are therefore solved in
+**infinite depth**, on the hull without lid (the interior problem has no
+irregular frequency at omega = inf, where the free surface is phi = 0). At
+omega = inf the sea bottom enters only through image singularities 2h away; for
+R = 3 m, h = 20 m their effect on A_inf is of order (R / 2h)^3 ~ 4e-4. See
+docs/hydro.md.
 
 Hydrostatics: exact hemisphere values about the float centre, with the centre
 of gravity at the float centre (the multibody model adds gravity of the arm
@@ -120,6 +123,46 @@ def hemisphere_body(name: str, radius_m: float, centre_xyz_m, n_theta: int = DEF
                             name=name)
 
 
+ADDED_MASS_INF_METHOD = (
+    "Capytaine omega=inf radiation solve in infinite depth on the hull mesh without lid (Capytaine 3.0's "
+    "finite-depth omega=inf is wrong with lid panels and not reproducible without: randomised Prony fit; "
+    "bottom effect at omega=inf ~ (R/2h)^3)")
+
+
+def _solve_added_mass_inf(cpt, solver, body, dofs, rho, g) -> np.ndarray:
+    pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=np.inf, water_depth=np.inf, rho=rho, g=g)
+           for d in dofs]
+    ds = cpt.assemble_dataset(solver.solve_all(pbs, progress_bar=False), hydrostatics=False)
+    return np.asarray(ds["added_mass"].sel(omega=np.inf, radiating_dof=dofs, influenced_dof=dofs)
+                      .transpose("radiating_dof", "influenced_dof").values, dtype=float)
+
+
+def _joined_body(cfg, mesh_resolution, lid):
+    names = [f.name for f in cfg.floats]
+    bodies = [hemisphere_body(f.name, f.radius_m, c, mesh_resolution, lid)
+              for f, c in zip(cfg.floats, float_positions_m(cfg))]
+    if len(bodies) == 1:
+        return bodies[0], list(DOFS)
+    body = bodies[0]
+    for b in bodies[1:]:
+        body = body + b
+    return body, [f"{n}__{d}" for n in names for d in DOFS]
+
+
+def added_mass_inf(config, mesh_resolution: int = DEFAULT_MESH_RESOLUTION) -> np.ndarray:
+    """Infinite-frequency added mass (n_dof, n_dof) of the configured floats, as :func:`build_database` does it."""
+    cpt = _capytaine()
+    cfg = _as_config(config)
+    level = logging.getLogger("capytaine").level
+    cpt.set_logging("ERROR")
+    try:
+        body, dofs = _joined_body(cfg, mesh_resolution, lid=False)
+        return _solve_added_mass_inf(cpt, cpt.BEMSolver(), body, dofs, float(cfg.environment.rho_kg_m3),
+                                     float(cfg.environment.g_m_s2))
+    finally:
+        logging.getLogger("capytaine").setLevel(level)
+
+
 def _as_config(config):
     if isinstance(config, (str, pathlib.Path)):
         from wec_twin.config import load_config
@@ -168,20 +211,11 @@ def build_database(config, omega_rad_s=None, *, mesh_resolution: int = DEFAULT_M
     names = [f.name for f in cfg.floats]
     radii = np.array([f.radius_m for f in cfg.floats], dtype=float)
 
-    def joined(with_lid):
-        bodies = [hemisphere_body(n, r, c, mesh_resolution, with_lid) for n, r, c in zip(names, radii, centres)]
-        if len(bodies) == 1:
-            return bodies[0], list(DOFS)
-        body = bodies[0]
-        for b in bodies[1:]:
-            body = body + b
-        return body, [f"{n}__{d}" for n in names for d in DOFS]
-
     level = logging.getLogger("capytaine").level
     cpt.set_logging("ERROR")
     try:
-        body, dofs = joined(lid)
-        body_inf, _ = joined(False)
+        body, dofs = _joined_body(cfg, mesh_resolution, lid)
+        body_inf, _ = _joined_body(cfg, mesh_resolution, lid=False)
         solver = cpt.BEMSolver()
         t0 = time.perf_counter()
         results = []
@@ -193,16 +227,12 @@ def build_database(config, omega_rad_s=None, *, mesh_resolution: int = DEFAULT_M
             results += solver.solve_all(pbs, progress_bar=False)
             if progress is not None and (i % 10 == 0 or i == omega.size - 1):
                 progress(f"omega {i + 1}/{omega.size} = {w:.3f} rad/s, {time.perf_counter() - t0:.1f} s")
-        pbs_inf = [cpt.RadiationProblem(body=body_inf, radiating_dof=d, omega=np.inf, water_depth=depth,
-                                        rho=rho, g=g) for d in dofs]
-        ds_inf = cpt.assemble_dataset(solver.solve_all(pbs_inf, progress_bar=False), hydrostatics=False)
+        a_inf = _solve_added_mass_inf(cpt, solver, body_inf, dofs, rho, g)
         elapsed = time.perf_counter() - t0
         ds = cpt.assemble_dataset(results, hydrostatics=False)
     finally:
         logging.getLogger("capytaine").setLevel(level)
 
-    a_inf = np.asarray(ds_inf["added_mass"].sel(omega=np.inf, radiating_dof=dofs, influenced_dof=dofs)
-                       .transpose("radiating_dof", "influenced_dof").values, dtype=float)
     n_b = len(names)
     hydrostatics = np.zeros((3 * n_b, 3 * n_b))
     for i, r in enumerate(radii):
@@ -218,9 +248,7 @@ def build_database(config, omega_rad_s=None, *, mesh_resolution: int = DEFAULT_M
         "mesh_panels_hull": int(n_hull),
         "mesh_panels_lid": int(n_lid),
         "irregular_frequency_lid": f"lid at z = -{LID_DEPTH_FRACTION} R below each float" if lid else "none",
-        "added_mass_inf_method": ("Capytaine omega=inf radiation solve in the configured water depth on the "
-                                  "hull mesh without lid (finite-depth omega=inf with lid panels is "
-                                  "inaccurate in Capytaine 3.0; no irregular frequency at omega=inf)"),
+        "added_mass_inf_method": ADDED_MASS_INF_METHOD,
         "hydrostatics_method": ("exact hemisphere: C_heave = rho g pi R^2, C_pitch = 0 about the centre "
                                 "(CoG at the centre), C_surge = 0"),
         "coupling": "all floats solved as one Capytaine multibody (full body-to-body coupling)",
@@ -230,3 +258,17 @@ def build_database(config, omega_rad_s=None, *, mesh_resolution: int = DEFAULT_M
         ds, source=f"capytaine build of {cfg.name}", body_names=names, body_centres_m=centres,
         body_radii_m=radii, hydrostatic_stiffness=hydrostatics, added_mass_inf=a_inf, attrs=attrs)
     return db
+
+
+def refresh_added_mass_inf(db: HydroDatabase, config, mesh_resolution: int | None = None) -> HydroDatabase:
+    """Replace ``db.added_mass_inf`` by a fresh :func:`added_mass_inf` solve (cheap: one matrix).
+
+    Used to bring databases built before the infinite-depth omega = inf method up
+    to date without re-solving every frequency; the mesh resolution defaults to
+    the one recorded in ``db.attrs``.
+    """
+    res = int(mesh_resolution or db.attrs.get("mesh_resolution", DEFAULT_MESH_RESOLUTION))
+    db.added_mass_inf = added_mass_inf(config, res)
+    db.attrs["added_mass_inf_method"] = ADDED_MASS_INF_METHOD
+    db.attrs["added_mass_inf_refreshed"] = f"recomputed with mesh_resolution {res}"
+    return db.validate()
