@@ -29,6 +29,27 @@ Pacing (``mode``):
               possible (replay); no calm water.
 The state lags the newest wave sample by the excitation impulse response's
 half-width (``excitation.impulse_response_half_width_s`` in the configuration).
+
+Real-time accounting (``realtime`` mode, reported on ``/diagnostics``):
+* Schedule: the step that reaches simulation time t is *due* at the wall instant
+  ``anchor_wall + (t - anchor_sim) / real_time_factor``; each timer tick takes the steps
+  due by then, rounded to the nearest step (so a step is taken at the tick nearest its
+  due instant, not one tick late because of timer jitter). The anchor is set when pacing
+  starts and moved when the twin has to wait for wave input (``input_waits``: the
+  schedule then continues from the moment the data allowed the step), after a
+  ``real_time_factor`` change and a wave-clock restart.
+* ``overruns``: number of steps whose outputs were published more than one step period
+  (``dt / real_time_factor``) after the step was due -- i.e. at least one output slot was
+  missed because the node (computation, publishing, another callback, or the process
+  being descheduled) fell behind. Steps taken while waiting for wave input, and the
+  deliberate catch-up burst after calm water, are not counted.
+* ``step_to_publish_*``: wall time from the start of a published step's computation to
+  the end of its publish calls (``joint_states``, every ``hinge_<i>/wrench``,
+  ``pto/power``, ``/clock``). ``step_to_publish_p50_ms/p99_ms/max_ms`` are over the last
+  1000 published steps; ``step_to_publish_histogram`` is the cumulative histogram since
+  start, ``"<bin width us>|<bin>:<count>,..."`` (non-empty bins; bin b holds latencies in
+  [b, b + 1) bin widths, the last bin everything longer), so that a monitor can difference
+  two reports and get exact percentiles over any window.
 """
 from __future__ import annotations
 
@@ -41,6 +62,8 @@ import numpy as np
 NODE_NAME = "simulator"
 MODES = ("realtime", "lockstep")
 CATCH_UP_STEPS = 500        # realtime: most steps per timer tick when catching up after calm water
+LATENCY_BIN_US = 10         # step-to-publish histogram: bin width (us) ...
+LATENCY_BINS = 10000        # ... and bin count (10 us x 10000 = 100 ms; the last bin takes the rest)
 
 
 class StartupError(Exception):
@@ -177,6 +200,8 @@ class SimulatorNode(_Node):
         self._published_steps = 0
         self._overruns = 0
         self._latency_s = []
+        self._latency_hist = np.zeros(LATENCY_BINS, dtype=np.int64)
+        self._input_waits = 0
         self._diag_window_start = (time.monotonic(), None)
         self._wrong_frame = 0
         self._last_logged = {}
@@ -268,7 +293,7 @@ class SimulatorNode(_Node):
         if self._wall_anchor is None:
             self._wall_anchor = (now, rt.sim_time_s)
         target = self._wall_anchor[1] + (now - self._wall_anchor[0]) * self.real_time_factor
-        due = int(math.floor((target - rt.sim_time_s) / rt.dt_s + 1e-9))
+        due = int(math.floor((target - rt.sim_time_s) / rt.dt_s + 0.5))     # the step nearest its due instant
         if self._catch_up and not silent:
             # input resumed after calm water: the calm stretch started only when the look-ahead
             # ran out, so the new samples are one latency further ahead than usual. Step the
@@ -279,10 +304,11 @@ class SimulatorNode(_Node):
             if extra > 0:
                 due = max(due, 0) + min(extra, CATCH_UP_STEPS)
                 self._wall_anchor = (now, rt.sim_time_s + due * rt.dt_s)
-                self._advance(due)
+                self._advance(due)              # deliberate burst: not counted as overruns
                 return
         if due <= 0:
             return
+        schedule = self._wall_anchor
         if rt.steps_available < due:
             if silent:
                 rt.fill_calm(due - rt.steps_available)
@@ -291,27 +317,33 @@ class SimulatorNode(_Node):
                 # input-limited: re-anchor so that the twin does not race when data arrives
                 due = rt.steps_available
                 self._wall_anchor = (now, rt.sim_time_s + due * rt.dt_s)
-        self._advance(due)
-        if due > 2:
-            behind = (target - rt.sim_time_s) / rt.dt_s
-            if behind > 2:
-                self._overruns += 1
+                self._input_waits += 1
+                schedule = None                 # waiting for input is not an overrun
+        self._advance(due, schedule)
 
     def _calm_note(self):
         if not self.runtime.calm:
             self.get_logger().warning(f"no wave input for > {self.wave_timeout_s:g} s: running on calm water")
         self.runtime.note_calm(f"no wave input for > {self.wave_timeout_s:g} s: running on calm water")
 
-    def _advance(self, n_steps):
+    def _advance(self, n_steps, schedule=None):
+        """Take up to ``n_steps`` steps; with ``schedule`` = (wall, sim) anchor, count overruns."""
         rt = self.runtime
         failures = rt.solver_failures
+        step_period_s = rt.dt_s / self.real_time_factor
         for _ in range(n_steps):
             t0 = time.perf_counter()
             if not rt.step():
                 break
             if rt.twin.step_count % self.publish_every == 0:
                 self._publish_state()
-                self._latency_s.append(time.perf_counter() - t0)
+                latency = time.perf_counter() - t0
+                self._latency_s.append(latency)
+                self._latency_hist[min(int(latency * (1e6 / LATENCY_BIN_US)), LATENCY_BINS - 1)] += 1
+            if schedule is not None:
+                due_wall = schedule[0] + (rt.sim_time_s - schedule[1]) / self.real_time_factor
+                if time.monotonic() - due_wall > step_period_s:
+                    self._overruns += 1
         if rt.solver_failures != failures:
             now = time.monotonic()
             if now - self._last_logged.get("solver", -1e9) >= 5.0:
@@ -370,8 +402,13 @@ class SimulatorNode(_Node):
             "real_time_factor": f"{rtf:.3f}",
             "step_time_mean_ms": f"{1e3 * st.mean():.4f}",
             "step_time_max_ms": f"{1e3 * st.max():.4f}",
+            "step_to_publish_p50_ms": f"{1e3 * np.percentile(lat, 50):.4f}",
             "step_to_publish_p99_ms": f"{1e3 * np.percentile(lat, 99):.4f}",
+            "step_to_publish_max_ms": f"{1e3 * lat.max():.4f}",
+            "step_to_publish_histogram": f"{LATENCY_BIN_US}|" + ",".join(
+                f"{b}:{self._latency_hist[b]}" for b in np.flatnonzero(self._latency_hist)),
             "overruns": str(self._overruns),
+            "input_waits": str(self._input_waits),
             "steps": str(rt.steps),
             "published_steps": str(self._published_steps),
             "constraint_residual_m": f"{rt.last_position_residual_m:.3e}",
