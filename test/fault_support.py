@@ -142,8 +142,9 @@ class Harness:
         self.wrenches = []      # (stamp_s, fx, fz, ty)
         self.diags = []         # (wall time, level, message, values dict) of the simulator
         self.other_diags = {}   # status name -> rows like diags (e.g. 'wec_twin logger')
-        self.node.create_subscription(JointState, "joint_states", self._on_joint, 1000)
-        self.node.create_subscription(WrenchStamped, "hinge_1/wrench", self._on_wrench, 1000)
+        # deep reader queues: a lock-step burst publishes thousands of steps while the harness is busy
+        self.node.create_subscription(JointState, "joint_states", self._on_joint, 20000)
+        self.node.create_subscription(WrenchStamped, "hinge_1/wrench", self._on_wrench, 20000)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)

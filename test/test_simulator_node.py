@@ -161,7 +161,7 @@ def test_pto_damping_command_changes_the_twin(tmp_path, ros_env):
 
     cfg_path = write_config(tmp_path)
     log = open(tmp_path / "sim.log", "w")
-    sim = node("simulator_node", ros_env, log, config=str(cfg_path), wave_timeout_s=0.2)
+    sim = node("simulator_node", ros_env, log, config=str(cfg_path), wave_timeout_s=0.2, startup_timeout_s=0.5)
     out = tmp_path / "probe.json"
     probe = subprocess.Popen([sys.executable, str(PROBE), "--timeout", "12", "--out", str(out)], env=ros_env)
     rclpy.init()

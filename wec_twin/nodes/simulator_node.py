@@ -22,7 +22,9 @@ N m s) to change the PTO at run time; refused commands are logged with the reaso
 Pacing (``mode``):
 ``realtime``  advance ``real_time_factor`` simulated seconds per wall second, as
               far as the received wave data allows; if no wave sample arrives for
-              ``wave_timeout_s`` (wall), continue on calm water (WARN diagnostic).
+              ``wave_timeout_s`` (wall), continue on calm water (WARN diagnostic); before
+              the first sample ever, wait ``startup_timeout_s`` (default 10 s) for the wave
+              source to start, then run on calm water.
               When input resumes, the twin catches up (faster than real time) to
               the usual latency behind the newest sample; status OK again.
 ``lockstep``  advance exactly as far as the received wave data allows, as fast as
@@ -71,17 +73,28 @@ class StartupError(Exception):
 
 
 def main(args=None) -> int:
+    """Run the node until SIGINT/SIGTERM; then let reliable subscribers (the logger) receive
+    everything already published before the process exits, so that nothing recorded is lost."""
+    import signal
+    import threading
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     node = None
     code = 0
     try:
         node = SimulatorNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+        node.wait_for_delivery(timeout_s=2.0)
     except StartupError as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr, flush=True)
         code = 2
@@ -138,6 +151,9 @@ class SimulatorNode(_Node):
             self.declare_parameter("wave_timeout_s", 1.0,
                                    double_descriptor("wall time without wave input before calm water (s)",
                                                      0.05, 3600.0))
+            self.declare_parameter("startup_timeout_s", 10.0,
+                                   double_descriptor("wall time to wait for the first wave sample before "
+                                                     "starting on calm water (s)", 0.0, 3600.0))
             self.declare_parameter("max_gap_s", 0.5,
                                    double_descriptor("gaps in the wave record up to this are bridged linearly (s)",
                                                      0.0, 60.0))
@@ -164,6 +180,7 @@ class SimulatorNode(_Node):
         self.mode = p["mode"]
         self.real_time_factor = p["real_time_factor"]
         self.wave_timeout_s = p["wave_timeout_s"]
+        self.startup_timeout_s = self.get_parameter("startup_timeout_s").value
         self.publish_clock = p["publish_clock"]
         dt = self.runtime.dt_s
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate_hz"] * dt))))
@@ -219,6 +236,20 @@ class SimulatorNode(_Node):
             f"twin '{self.config.name}' ({self.n_hinges} hinge(s)) from {path}, dt = {dt} s, mode = {self.mode}, "
             f"real_time_factor = {self.real_time_factor}, output every {self.publish_every} step(s), "
             f"latency behind wave input = {self.runtime.latency_s:.2f} s")
+
+    def wait_for_delivery(self, timeout_s: float) -> None:
+        """Block until reliable subscribers acknowledged every published output (bounded)."""
+        from rclpy.duration import Duration
+
+        deadline = time.monotonic() + timeout_s
+        for pub in [self.pub_joint, self.pub_power, self.pub_diag, *self.pub_wrench]:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            try:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
+            except Exception:      # context already shut down
+                return
 
     # ---- parameters at run time -----------------------------------------------------
     def _on_set_parameters(self, params):
@@ -285,7 +316,7 @@ class SimulatorNode(_Node):
         now = time.monotonic()
         silent = (self._last_sample_wall is None or now - self._last_sample_wall > self.wave_timeout_s)
         if not rt.primed:
-            if silent and (self._last_sample_wall is not None or now - self._t_start > self.wave_timeout_s):
+            if silent and (self._last_sample_wall is not None or now - self._t_start > self.startup_timeout_s):
                 rt.fill_calm(rt.twin.n_prime)           # start on calm water
                 self._calm_note()
             else:
