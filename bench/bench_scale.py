@@ -13,13 +13,27 @@ Databases: 1 and 2 floats use the shipped ones; N floats use
 TIMING-ONLY database (bench/perf_common.synthetic_platform: two-float
 coefficients tiled over N floats) - its numbers are valid for timing only.
 
+Step kernels: every row is timed with each kernel of ``--kernels`` (numpy =
+reference, numba = wec_twin/accelerated.py; numba rows are skipped when it is
+not importable). The radiation realisation of each (floats, method) is built
+once and reused by every repeat and kernel (the state-space fit of 20 floats
+takes a while), reset between runs.
+
     /tmp/venv/bin/python bench/bench_scale.py [--floats 1 2 5 10 20] [--duration 10] [--kernel 30]
+        [--kernels numpy numba]
 """
 from __future__ import annotations
 
-import argparse
-import pathlib
-import resource
+import os
+
+# one BLAS thread: the benchmark is pinned to one core, where a second OpenBLAS thread only
+# competes with the first (the 5-float convolution ran 3-4x slower with 2 threads); override
+# by setting OPENBLAS_NUM_THREADS yourself. Must be set before numpy is imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import pathlib  # noqa: E402
+import resource  # noqa: E402
 import tempfile
 import time
 
@@ -27,6 +41,27 @@ import numpy as np
 
 from perf_common import (NoMemoryRadiation, load_avg, pin_to_one_core, platform_config, real_database_for,
                          synthetic_platform, time_batch, time_call)
+from wec_twin import accelerated
+from wec_twin.model import WecModel
+
+_REALISATIONS = {}
+_make_radiation = WecModel.make_radiation
+
+
+def _cached_radiation(model):
+    """WecModel.make_radiation, memoised per database and radiation settings (benchmark only)."""
+    rc = model.config.radiation
+    key = (id(model.db), model.dt_s, rc.method, rc.kernel_duration_s, rc.state_space_max_order,
+           rc.state_space_tolerance)
+    if key not in _REALISATIONS:
+        _REALISATIONS[key] = _make_radiation(model)
+    rad = _REALISATIONS[key]
+    rad.step_kernel = accelerated.default_kernel()
+    rad.reset()
+    return rad
+
+
+WecModel.make_radiation = _cached_radiation
 
 
 def radiation_bytes(rad) -> int:
@@ -40,10 +75,15 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--kernel", type=float, default=30.0, help="kernel_duration_s (memory length)")
+    ap.add_argument("--kernels", nargs="+", default=["numpy", "numba"], choices=("numpy", "numba"),
+                    help="step kernels to time (WEC_TWIN_KERNEL for each run)")
     args = ap.parse_args(argv)
+    kernels = [k for k in args.kernels if k == "numpy" or accelerated.numba_available()]
     print(f"# bench_scale: {pin_to_one_core()}, {load_avg()}; min of {args.repeats} runs of "
-          f"{args.duration} s simulated, kernel {args.kernel} s")
-    hdr = (f"{'floats':>6} {'db':<10}{'radiation':<13}{'order':>6}{'fit s':>7}{'step us':>10}{'RTF':>8}"
+          f"{args.duration} s simulated, kernel {args.kernel} s; step kernels {kernels} "
+          f"(numba {accelerated.numba_version() or 'not importable'}), "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
+    hdr = (f"{'floats':>6} {'db':<10}{'step':<6}{'radiation':<13}{'order':>6}{'fit s':>7}{'step us':>10}{'RTF':>8}"
            f"{'rad us':>9}{'share':>7}{'vs no-mem':>10}{'rad MB':>8}{'RSS MB':>8}")
     print(hdr)
     print("-" * len(hdr))
@@ -56,35 +96,40 @@ def main(argv=None) -> int:
         if db is None:
             db = synthetic_platform(base)
             label = "SYNTHETIC"
-        t_nomem, _, _ = time_batch(base, db, args.duration, args.repeats,
-                                   radiation=lambda tw: NoMemoryRadiation(tw.model.db))
-        steps = int(round(args.duration / base.simulation.dt_s))
-        step0 = t_nomem / steps * 1e6
-        print(f"{n:>6} {label:<10}{'none (const)':<13}{0:>6}{0:>7.1f}{step0:>10.1f}{args.duration / t_nomem:>8.0f}"
-              f"{0:>9.1f}{0:>6.0f}%{1.0:>10.2f}{0:>8.1f}"
-              f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
-        for method in ("convolution", "state_space"):
-            cfg = base.with_overrides(radiation={"method": method})
-            t0 = time.perf_counter()
-            from wec_twin.simulation import Twin
-            probe = Twin(cfg, db)
-            fit_s = time.perf_counter() - t0
-            wall, ts, twin = time_batch(cfg, db, args.duration, args.repeats)
-            rad = twin.radiation
-            u = np.zeros(rad.n_dof)
-            t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
-            step = wall / steps * 1e6
-            order = rad.order if hasattr(rad, "order") else rad.n_lags
-            print(f"{n:>6} {label:<10}{method:<13}{order:>6}{fit_s:>7.1f}{step:>10.1f}{args.duration / wall:>8.0f}"
-                  f"{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / t_nomem:>10.2f}"
-                  f"{radiation_bytes(rad) / 1e6:>8.2f}"
+        fit_s = {}
+        for kernel in kernels:
+            os.environ[accelerated.ENV_VAR] = kernel          # read by every Twin built below
+            t_nomem, _, _ = time_batch(base, db, args.duration, args.repeats,
+                                       radiation=lambda tw: NoMemoryRadiation(tw.model.db))
+            steps = int(round(args.duration / base.simulation.dt_s))
+            step0 = t_nomem / steps * 1e6
+            print(f"{n:>6} {label:<10}{kernel:<6}{'none (const)':<13}{0:>6}{0:>7.1f}{step0:>10.1f}"
+                  f"{args.duration / t_nomem:>8.0f}{0:>9.1f}{0:>6.0f}%{1.0:>10.2f}{0:>8.1f}"
                   f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
-            if hasattr(rad, "fit_error"):
-                print(f"{'':>7}{str(rad)}", flush=True)
-            del probe
+            for method in ("convolution", "state_space"):
+                cfg = base.with_overrides(radiation={"method": method})
+                if method not in fit_s:
+                    t0 = time.perf_counter()
+                    from wec_twin.simulation import Twin
+                    Twin(cfg, db)
+                    fit_s[method] = time.perf_counter() - t0
+                wall, ts, twin = time_batch(cfg, db, args.duration, args.repeats)
+                rad = twin.radiation
+                assert twin.integrator.step_kernel == kernel and rad.step_kernel == kernel
+                u = np.zeros(rad.n_dof)
+                t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
+                step = wall / steps * 1e6
+                order = rad.order if hasattr(rad, "order") else rad.n_lags
+                print(f"{n:>6} {label:<10}{kernel:<6}{method:<13}{order:>6}{fit_s[method]:>7.1f}{step:>10.1f}"
+                      f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / t_nomem:>10.2f}"
+                      f"{radiation_bytes(rad) / 1e6:>8.2f}"
+                      f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
+                if hasattr(rad, "fit_error") and kernel == kernels[0]:
+                    print(f"{'':>7}{str(rad)}", flush=True)
     print("# step us / RTF: run_batch wall per step / simulated per wall time; rad us: history_force + push;")
     print("# vs no-mem: run_batch wall relative to the constant-coefficient run; rad MB: radiation arrays;")
     print("# RSS: peak resident set of this process so far. SYNTHETIC rows are timing-only databases.")
+    print("# step: numpy (reference) or numba step kernels; fit s: building the radiation (once per row pair).")
     return 0
 
 
