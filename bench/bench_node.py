@@ -117,26 +117,27 @@ def radiation_method(config: pathlib.Path) -> str:
     return str((cfg.get("radiation") or {}).get("method", "convolution"))
 
 
-def kernel_report() -> str:
-    """Which step kernel is available (wec_twin.accelerated, if another engineer's module exists)."""
+def kernel_report(env_kernel=None) -> str:
+    """Which step kernel the simulator will run: wec_twin.accelerated (if present) resolves
+    ``WEC_TWIN_KERNEL`` (numpy | numba | auto) the same way in the node's process."""
     if importlib.util.find_spec("wec_twin.accelerated") is None:
         return "numpy (wec_twin.accelerated not present)"
+    saved = os.environ.get("WEC_TWIN_KERNEL")
     try:
+        if env_kernel is not None:
+            os.environ["WEC_TWIN_KERNEL"] = env_kernel
         import wec_twin.accelerated as acc
+        kernel = acc.default_kernel()
+        version = acc.numba_version() if kernel == "numba" else None
+        return f"{kernel}" + (f" (numba {version})" if version else "") + \
+            f", WEC_TWIN_KERNEL={os.environ.get('WEC_TWIN_KERNEL', '') or 'unset (auto)'}"
     except Exception as exc:  # report, do not fail the benchmark
-        return f"wec_twin.accelerated present but import failed: {type(exc).__name__}: {exc}"
-    attrs = []
-    for name in ("KERNEL", "kernel", "BACKEND", "backend", "AVAILABLE", "available", "ENABLED", "enabled"):
-        if hasattr(acc, name):
-            v = getattr(acc, name)
-            try:
-                v = v() if callable(v) else v
-            except Exception as exc:
-                v = f"<{type(exc).__name__}>"
-            attrs.append(f"{name}={v!r}")
-    doc = (acc.__doc__ or "").strip().splitlines()
-    return "wec_twin.accelerated present" + (f" ({', '.join(attrs)})" if attrs else "") + \
-        (f": {doc[0]}" if doc else "")
+        return f"wec_twin.accelerated present but unusable: {type(exc).__name__}: {exc}"
+    finally:
+        if saved is None:
+            os.environ.pop("WEC_TWIN_KERNEL", None)
+        else:
+            os.environ["WEC_TWIN_KERNEL"] = saved
 
 
 # ---- process helpers -----------------------------------------------------------------------
@@ -329,6 +330,8 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["PYTHONUNBUFFERED"] = "1"
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    if args.kernel:
+        env["WEC_TWIN_KERNEL"] = args.kernel
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ["ROS_DOMAIN_ID"] = str(domain_id)
     period_ns = int(round(1e9 / args.publish_rate_hz))
@@ -337,7 +340,8 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
     rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     mon = Monitor(ctx)
     sim = wave = None
-    res = {"case": label, "config": str(config), "radiation": radiation_method(config)}
+    res = {"case": label, "config": str(config), "radiation": radiation_method(config),
+           "kernel": kernel_report(args.kernel).split(",")[0]}
     try:
         sim = Child("simulator", "wec_twin.nodes.simulator_node",
                     {"config": str(config), "mode": "realtime", "real_time_factor": "1.0",
@@ -404,6 +408,7 @@ def fmt(v, spec=".2f"):
 def print_table(results, args):
     rows = [
         ("radiation", lambda r: r["radiation"]),
+        ("step kernel", lambda r: r["kernel"].split(" ")[0]),
         ("window (wall s)", lambda r: fmt(r["wall_s"], ".0f")),
         ("overruns (node)  [target 0]", lambda r: str(r["overruns_node"])),
         ("late publishes > 1 period (monitor)", lambda r: str(r.get("late_n", "-"))),
@@ -425,7 +430,7 @@ def print_table(results, args):
     ]
     w0 = max(len(r[0]) for r in rows)
     cols = [r["case"] for r in results]
-    cw = max(14, *(len(c) + 2 for c in cols))
+    cw = 2 + max([14] + [len(c) for c in cols] + [len(f(r)) for _, f in rows for r in results])
     print()
     print(f"{'':<{w0}} " + "".join(f"{c:>{cw}}" for c in cols))
     for name, f in rows:
@@ -453,6 +458,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rt-priority", type=int, default=0,
                     help="run the simulator's threads SCHED_FIFO at this priority (1-99; 0 = normal "
                          "scheduling, the default): shows what the node does when the OS does not preempt it")
+    ap.add_argument("--kernel", choices=("numpy", "numba", "auto"), default=None,
+                    help="WEC_TWIN_KERNEL for the simulator (default: inherited; unset = auto)")
     ap.add_argument("--save", action="store_true",
                     help="keep raw joint_states timestamps (raw.npz) and diagnostics (yaml) in the log directory")
     args = ap.parse_args(argv)
@@ -461,7 +468,7 @@ def main(argv=None) -> int:
     work = pathlib.Path(tempfile.mkdtemp(prefix="wec_bench_node_"))
     print(f"bench_node: {len(args.cases) + len(args.config)} case(s), window {args.duration:g} s after "
           f"{args.warmup:g} s warm-up, 100 Hz output, wave 50 Hz; logs in {work}")
-    print(f"bench_node: step kernel: {kernel_report()}")
+    print(f"bench_node: step kernel: {kernel_report(args.kernel)}")
     print(f"bench_node: {os.cpu_count()} CPUs, load average %.2f %.2f %.2f (machine shared with other "
           f"engineers)" % os.getloadavg(), flush=True)
     results = []
