@@ -1,6 +1,7 @@
 """Replay regression: ``wec-twin regress BAG [--config CONFIG]``.
 
-Reads the wave input (``wave/elevation``) of a recorded bag, drives a fresh
+Reads the wave input of a recorded bag (``wave/elevation_accepted``, the samples the
+simulator accepted, when recorded; else ``wave/elevation``), drives a fresh
 :class:`~wec_twin.twin_runtime.TwinRuntime` with it in lock-step (no DDS, as
 fast as possible) -- the simulator node's own code path -- and compares every
 recorded output field by field at equal stamps:
@@ -160,7 +161,10 @@ def replay(bag_path, config_path=None) -> RegressionReport:
 
     try:
         bag = open_bag(bag_path)
-        wave_topic = bag.require_topic("wave/elevation", "geometry_msgs/msg/PointStamped")
+        # the twin's own record of the samples it accepted, else the wave source's stream
+        wave_topic = bag.resolve_topic("wave/elevation_accepted")
+        if wave_topic is None or bag.topics[wave_topic].message_count == 0:
+            wave_topic = bag.require_topic("wave/elevation", "geometry_msgs/msg/PointStamped")
         joint_topic = bag.require_topic("joint_states", "sensor_msgs/msg/JointState")
     except BagError as exc:
         raise RegressionError(str(exc)) from None
@@ -202,8 +206,25 @@ def replay(bag_path, config_path=None) -> RegressionReport:
         raise RegressionError(f"cannot build the twin: {exc}") from None
     replayed = {}
     tw = runtime.twin
+    def wave_samples():
+        """Accepted samples; before the first one the logger caught, the wave source's stream."""
+        source = bag.resolve_topic("wave/elevation")
+        first_accepted = None
+        if wave_topic != source:
+            first = next(bag.decoded([wave_topic]), None)
+            first_accepted = None if first is None else stamp_ns(first[1])
+            if source is not None and first_accepted is not None:
+                for _, msg in bag.decoded([source]):
+                    if stamp_ns(msg) >= first_accepted:
+                        break
+                    yield msg
+        yield from (msg for _, msg in bag.decoded([wave_topic]))
+
+    def stamp_ns(msg):
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
     try:
-        for m, msg in bag.decoded([wave_topic]):
+        for msg in wave_samples():
             t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             if msg.header.frame_id != "world":
                 continue
@@ -216,9 +237,6 @@ def replay(bag_path, config_path=None) -> RegressionReport:
         raise RegressionError(str(exc)) from None
 
     # ---- recorded outputs ----------------------------------------------------------------------
-    def stamp_ns(msg):
-        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
     joints = [(stamp_ns(msg), msg) for _, msg in bag.decoded([joint_topic])]
     matched = [(k, msg) for k, msg in joints if k in replayed]
     if len(matched) < len(joints):

@@ -193,6 +193,22 @@ def print_summary(s: dict, out=sys.stdout) -> None:
         p(f"  {hinge}: max |hinge force| = {s['max_force_n'][hinge] / 1e3:.1f} kN")
 
 
+def _wait_for_log(child, needles, timeout_s: float, children) -> None:
+    """Wait until every needle appears in a child's log (bounded; dead children fail the run)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = child.log_path.read_text(errors="replace") if child.log_path.exists() else ""
+        if all(n in text for n in needles):
+            return
+        for c in children:
+            if c.poll() is not None:
+                raise RunError(f"{c.name} exited early with code {c.poll()}; last log lines "
+                               f"({c.log_path}):\n{c.tail()}")
+        time.sleep(0.1)
+    print(f"run_default: WARNING: {child.name} did not report recording {', '.join(needles)} within "
+          f"{timeout_s:g} s; starting the wave anyway", flush=True)
+
+
 def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output_root: pathlib.Path,
         rate_hz: float = 50.0, settle_s: float = 15.0, stop_timeout_s: float = 10.0,
         startup_timeout_s: float = 30.0, modules=None, publish_rate_hz: float = 100.0) -> dict:
@@ -218,10 +234,14 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
     children: list = []
     monitor = None
     try:
-        children.append(Child("logger", modules["logger"], {"output_dir": str(bag_dir)}, log_dir, env))
         children.append(Child("simulator", modules["simulator"],
                               {"config": str(config), "real_time_factor": _fmt(real_time_factor),
                                "publish_rate_hz": _fmt(publish_rate_hz)}, log_dir, env))
+        children.append(Child("logger", modules["logger"], {"output_dir": str(bag_dir)}, log_dir, env))
+        # the wave starts only once the logger records the simulator's outputs and its accepted
+        # input, so the bag holds the whole run (a replay needs the input from its first sample)
+        _wait_for_log(children[1], ("wave/elevation_accepted", "joint_states"), startup_timeout_s,
+                      children)
         wave = Child("wave_source", modules["wave_source"],
                      {"config": str(config), "real_time_factor": _fmt(real_time_factor),
                       "rate_hz": _fmt(rate_hz), "duration_s": _fmt(wave_duration_s),
@@ -248,11 +268,11 @@ def run(config: pathlib.Path, duration_s: float, real_time_factor: float, output
                 where = "no joint_states yet" if monitor.sim_time_s is None else \
                     f"joint_states reached t = {monitor.sim_time_s:.2f} s"
                 raise RunError(f"the simulator did not reach t = {duration_s:g} s in time ({where}); last "
-                               f"simulator log lines:\n{children[1].tail()}")
+                               f"simulator log lines:\n{children[0].tail()}")
         print(f"run_default: simulator reached t = {monitor.sim_time_s:.2f} s after "
               f"{time.monotonic() - t0:.1f} s wall time; stopping", flush=True)
         # stop the simulator first (it would go on on calm water), then the source, then the recorder
-        for c in (children[1], wave, children[0]):
+        for c in (children[0], wave, children[1]):
             code = c.stop(stop_timeout_s)
             if code not in (0, -signal.SIGINT, 130):
                 raise RunError(f"{c.name} exited with code {code} on SIGINT; last log lines ({c.log_path}):\n"

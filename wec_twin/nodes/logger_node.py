@@ -46,7 +46,7 @@ from std_msgs.msg import String
 from wec_twin.bag_writer import (CONFIG_KEY, BagWriteError, BagWriter, default_bag_name,
                                  qos_dict, safe_bag_path)
 
-DEFAULT_TOPICS = ["wave/elevation", "joint_states", "hinge_*/wrench", "pto/power",
+DEFAULT_TOPICS = ["wave/elevation", "wave/elevation_accepted", "joint_states", "hinge_*/wrench", "pto/power",
                   "pto/damping", "/diagnostics", "/clock", "markers", "wec_twin/config"]
 CONFIG_TOPIC = "wec_twin/config"
 STATUS_NAME = "wec_twin logger"

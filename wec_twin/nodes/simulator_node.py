@@ -13,6 +13,9 @@ Publishes, stamped with simulation time on the wave clock:
   float i with its arm exerts ON THE PLATFORM; force.y = torque.x = torque.z = 0
   in the planar model, torque.y = PTO reaction moment about +y;
 * ``pto/power`` (std_msgs/Float64MultiArray): absorbed power per hinge (W);
+* ``wave/elevation_accepted`` (PointStamped): every wave sample the twin accepted, as
+  received -- the twin's own record of its input, which a replay uses (a best-effort
+  input can lose samples between the wave source and the twin);
 * ``/diagnostics`` at 1 Hz; ``markers`` (MarkerArray) at ``markers_rate_hz``;
   ``/clock`` when ``publish_clock``; ``wec_twin/config`` (latched YAML).
 
@@ -194,6 +197,7 @@ class SimulatorNode(_Node):
         self.pub_clock = self.create_publisher(Clock, "/clock", OUTPUT_QOS) if self.publish_clock else None
         self.pub_markers = self.create_publisher(MarkerArray, "markers", OUTPUT_QOS) if p["markers_rate_hz"] else None
         self.pub_config = self.create_publisher(String, "wec_twin/config", LATCHED_QOS)
+        self.pub_accepted = self.create_publisher(PointStamped, "wave/elevation_accepted", OUTPUT_QOS)
         self.pub_config.publish(String(data=self.config.to_yaml()))
         self.create_subscription(PointStamped, "wave/elevation", self._on_wave, SENSOR_QOS)
         self.create_subscription(Float64MultiArray, "pto/damping", self._on_damping, COMMAND_QOS)
@@ -242,7 +246,7 @@ class SimulatorNode(_Node):
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + timeout_s
-        for pub in [self.pub_joint, self.pub_power, self.pub_diag, *self.pub_wrench]:
+        for pub in [self.pub_joint, self.pub_power, self.pub_diag, self.pub_accepted, *self.pub_wrench]:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 break
@@ -295,6 +299,7 @@ class SimulatorNode(_Node):
             self._throttled_warn(reason, f"wave/elevation sample at t = {t:.3f} s rejected: {reason}")
             return
         self._last_sample_wall = time.monotonic()
+        self.pub_accepted.publish(msg)          # the input the twin actually used (for replay)
         if self.mode == "lockstep":
             self._advance(self.runtime.steps_available)
 

@@ -1,0 +1,78 @@
+"""Replay regressions (issue 4): reference bags replay green; a changed model fails readably."""
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from conftest import BAGS_DIR, CONFIG_DIR
+
+REFERENCE = sorted(p.parent for p in BAGS_DIR.glob("*/metadata.yaml"))
+
+
+def regress(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "wec_twin.cli", "regress", *map(str, args)],
+                          capture_output=True, text=True, timeout=600, env=env)
+
+
+def test_reference_bags_exist():
+    names = {p.name for p in REFERENCE}
+    assert {"single_float_regular", "two_floats_regular", "single_float_jonswap"} <= names
+    for p in REFERENCE:
+        assert sum(f.stat().st_size for f in p.iterdir()) < 5e6
+
+
+@pytest.mark.parametrize("bag", REFERENCE, ids=[p.name for p in REFERENCE])
+def test_reference_bag_replays_green(bag):
+    out = regress(bag)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert out.stdout.rstrip().endswith("PASS")
+    assert "FAIL" not in out.stdout
+
+
+def perturbed_config(tmp_path, name="single_float.yaml", factor=1.02):
+    cfg = yaml.safe_load((CONFIG_DIR / name).read_text())
+    cfg["hydro_database"] = str((CONFIG_DIR / cfg["hydro_database"]).resolve())
+    cfg["floats"][0]["pto_damping_n_m_s"] *= factor
+    path = tmp_path / "perturbed.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def test_perturbed_parameter_fails_with_a_readable_report(tmp_path):
+    out = regress(BAGS_DIR / "single_float_regular", "--config", perturbed_config(tmp_path))
+    assert out.returncode == 1, out.stdout + out.stderr
+    text = out.stdout
+    assert "floats[0].pto_damping_n_m_s: bag 3520000.0 != tested 3590400.0" in text
+    failing = [line for line in text.splitlines() if line.rstrip().endswith("FAIL")]
+    assert any("/joint_states" in line and "position" in line for line in failing)
+    assert any("/hinge_1/wrench" in line and "force" in line for line in failing)
+    assert text.rstrip().endswith("FAIL")
+
+
+def test_unchanged_config_file_passes_and_reports_no_difference(tmp_path):
+    out = regress(BAGS_DIR / "single_float_regular", "--config", perturbed_config(tmp_path, factor=1.0))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "configuration differs" not in out.stdout
+
+
+def test_bag_of_another_configuration_is_refused():
+    out = regress(BAGS_DIR / "single_float_regular", "--config", CONFIG_DIR / "two_floats.yaml")
+    assert out.returncode == 2
+    assert "records 1 hinge(s)" in out.stderr and "another configuration" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_bag_without_wave_topic_and_corrupt_bag_get_clear_errors(tmp_path):
+    out = regress(tmp_path / "no_such_bag")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    broken = tmp_path / "truncated"
+    shutil.copytree(BAGS_DIR / "single_float_regular", broken)
+    mcap = next(broken.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 3])
+    out = regress(broken)
+    assert out.returncode == 2, out.stdout
+    assert "wec-twin regress: error:" in out.stderr and "Traceback" not in out.stderr
