@@ -5,6 +5,7 @@ colcon comes from PyPI (colcon-common-extensions, in requirements-test.txt); the
 looks for it next to the running interpreter, then on PATH.
 """
 import ast
+import math
 import os
 import pathlib
 import shutil
@@ -130,6 +131,51 @@ def test_installed_wave_source_publishes(colcon_install, ros_env):
     for t, frame, z in rows:
         assert frame == "world"
         assert z == pytest.approx(wave.elevation_m(t, 0.0), abs=1e-12)
+
+
+def test_installed_simulator_publishes(colcon_install, ros_env):
+    """The installed simulator starts from the installed share/ (config + database) and publishes."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    pkg = colcon_install / "wec_twin"
+    site = next((pkg / "lib").glob("python3*/site-packages"))
+    env = dict(ros_env)
+    env["PYTHONPATH"] = str(site)
+    env["AMENT_PREFIX_PATH"] = str(pkg) + os.pathsep + env.get("AMENT_PREFIX_PATH", "")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("test_installed_sim_probe", context=ctx)
+    rows = []
+    node.create_subscription(JointState, "joint_states", lambda m: rows.append((list(m.name), m.position[0])), 100)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    # no wave source: after startup_timeout_s the twin runs on calm water and keeps publishing
+    proc = subprocess.Popen([str(pkg / "lib" / "wec_twin" / "simulator"), "--ros-args",
+                             "-p", "startup_timeout_s:=0.2", "-p", "real_time_factor:=5.0"],
+                            env=env, cwd=colcon_install, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 40
+        while time.monotonic() < end and len(rows) < 200 and proc.poll() is None:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        err = proc.stderr.read()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert proc.returncode == 0, err
+    assert str(pkg / "share" / "wec_twin" / "config" / "single_float.yaml") in err, err
+    assert len(rows) >= 200, err
+    assert all(names == ["hinge_1"] and position == pytest.approx(-math.pi / 4, abs=1e-9)
+               for names, position in rows)   # calm water: the float stays at rest
 
 
 def test_pip_wheel_contents(tmp_path):
