@@ -27,8 +27,10 @@ Printed per case:
 * overruns: the node's own count (see the simulator node's docstring for the definition: a step
   whose outputs were published more than one step period after the step became due) and,
   independently, late publishes seen by the monitor: ``source_timestamp - stamp`` of each
-  ``joint_states`` message minus its minimum over the window is the publish lateness relative to
-  the best-case schedule; a message later than one output period (10 ms) counts as late.
+  ``joint_states`` message minus its minimum over this and all later messages (the node's schedule
+  only moves later; a twin restart starts a new segment) is the publish lateness relative to the
+  best-case schedule; as the earliest publish can be up to half a period before its due instant,
+  a message later than 1.5 output periods (15 ms) counts as late (a missed output slot).
   Gaps in the stamp sequence (missing outputs) are counted separately.
 * step-to-publish latency p50/p99/max (from the start of a step's computation to the end of its
   publish calls, the node's own measurement: the cumulative histogram it reports on
@@ -277,6 +279,7 @@ def analyse(mon: Monitor, w0_ns: int, w1_ns: int, period_ns: int) -> dict:
     res["status_levels"] = sorted({v.get("status_message", "") for _, v in diag})
     res["solver_failures"] = int(d1.get("solver_failures", 0)) - int(d0.get("solver_failures", 0))
     res["calm_steps"] = int(d1.get("calm_water_steps", 0)) - int(d0.get("calm_water_steps", 0))
+    res["restarts"] = int(d1.get("wave_clock_restarts", 0)) - int(d0.get("wave_clock_restarts", 0))
     res["input_waits"] = (int(d1["input_waits"]) - int(d0["input_waits"])) if "input_waits" in d1 else None
     if HIST_KEY in d0 and HIST_KEY in d1:
         w, c0 = parse_histogram(d0[HIST_KEY])
@@ -305,10 +308,14 @@ def analyse(mon: Monitor, w0_ns: int, w1_ns: int, period_ns: int) -> dict:
         js = js[np.argsort(js[:, 0])]
         off = (js[:, 1] - js[:, 0]).astype(float)          # publish wall time - stamp (ns)
         # the node's schedule only ever moves later (re-anchoring after waiting for input), so
-        # the minimum offset of this and all later messages bounds this message's due instant
-        baseline = np.minimum.accumulate(off[::-1])[::-1]
+        # the minimum offset of this and all later messages bounds this message's due instant;
+        # a restart of the twin (stamp jump) starts a new schedule: segments split there
+        cuts = np.flatnonzero(np.diff(js[:, 0]) > 1_000_000_000) + 1
+        baseline = np.concatenate([np.minimum.accumulate(seg[::-1])[::-1] for seg in np.split(off, cuts)])
         late = (off - baseline) * 1e-6
-        res["late_n"] = int(np.sum(late > period_ns * 1e-6))
+        # the earliest publish can be up to half a period before its due instant (the node takes a
+        # step at the tick nearest to it), so "late by more than one period" is > 1.5 periods here
+        res["late_n"] = int(np.sum(late > 1.5 * period_ns * 1e-6))
         res["late_p50_ms"], res["late_p99_ms"] = np.percentile(late, [50, 99])
         res["late_max_ms"] = float(late.max())
         dds = (js[:, 2] - js[:, 1]) * 1e-6
@@ -359,7 +366,8 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
                 raise RuntimeError(f"no joint_states within {args.startup_timeout:g} s:\n{sim.tail()}")
         res["first_output_after_s"] = time.monotonic() - t_start
         if args.rt_priority:       # after start-up (imports, fits, JIT): only the real-time part
-            res["sched"] = set_fifo(sim.proc.pid, args.rt_priority)
+            res["sched"] = set_fifo(sim.proc.pid, args.rt_priority) + ", wave_source " + \
+                set_fifo(wave.proc.pid, args.rt_priority)
         mon.spin(args.warmup)
         w0_ns, c0, load0 = time.time_ns(), cpu_ticks(sim.proc.pid), os.getloadavg()
         m0 = time.monotonic()
@@ -411,7 +419,7 @@ def print_table(results, args):
         ("step kernel", lambda r: r["kernel"].split(" ")[0]),
         ("window (wall s)", lambda r: fmt(r["wall_s"], ".0f")),
         ("overruns (node)  [target 0]", lambda r: str(r["overruns_node"])),
-        ("late publishes > 1 period (monitor)", lambda r: str(r.get("late_n", "-"))),
+        ("late publishes > 1.5 periods (monitor)", lambda r: str(r.get("late_n", "-"))),
         ("publish lateness p50/p99/max ms", lambda r: f"{fmt(r.get('late_p50_ms'))}/{fmt(r.get('late_p99_ms'))}"
                                                       f"/{fmt(r.get('late_max_ms'))}"),
         ("step-to-publish p50 ms", lambda r: fmt(r["lat_p50_ms"], ".3f")),
@@ -424,7 +432,7 @@ def print_table(results, args):
         ("stamp gaps / duplicates", lambda r: f"{r.get('gaps', '-')} / {r.get('duplicates', '-')}"),
         ("DDS delivery p50/p99 ms", lambda r: f"{fmt(r.get('dds_p50_ms'))}/{fmt(r.get('dds_p99_ms'))}"),
         ("solver failures / calm steps", lambda r: f"{r['solver_failures']} / {r['calm_steps']}"),
-        ("input waits (re-anchors)", lambda r: str(r.get("input_waits", "-"))),
+        ("input waits (re-anchors) / twin restarts", lambda r: f"{r.get('input_waits', '-')} / {r['restarts']}"),
         ("simulator RSS start -> end MiB", lambda r: f"{r['rss0_mib']:.0f} -> {r['rss1_mib']:.0f}"),
         ("load avg start / mean / end", lambda r: f"{r['load_start']:.1f} / {r['load_mean']:.1f} / {r['load_end']:.1f}"),
     ]
@@ -451,13 +459,14 @@ def main(argv=None) -> int:
     ap.add_argument("--state-space", action="store_true", help="radiation: method: state_space for every case")
     ap.add_argument("--publish-rate-hz", type=float, default=100.0)
     ap.add_argument("--wave-rate-hz", type=float, default=50.0)
-    ap.add_argument("--startup-timeout", type=float, default=300.0,
+    ap.add_argument("--startup-timeout", type=float, default=900.0,
                     help="wall s to wait for the first joint_states (priming + state-space fit)")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID of the first case (+1 per further case); default 201 + pid %% 25")
     ap.add_argument("--rt-priority", type=int, default=0,
-                    help="run the simulator's threads SCHED_FIFO at this priority (1-99; 0 = normal "
-                         "scheduling, the default): shows what the node does when the OS does not preempt it")
+                    help="after start-up, run the simulator's and the wave source's threads SCHED_FIFO at "
+                         "this priority (1-99; 0 = normal scheduling, the default): shows what the node does "
+                         "when the OS does not preempt it for other work")
     ap.add_argument("--kernel", choices=("numpy", "numba", "auto"), default=None,
                     help="WEC_TWIN_KERNEL for the simulator (default: inherited; unset = auto)")
     ap.add_argument("--save", action="store_true",
