@@ -17,8 +17,8 @@ of its message info, and the simulator's ``/diagnostics`` reports.
 
 Measurement window. The simulator runs ``excitation.impulse_response_half_width_s`` (20 s) behind
 its wave input and publishes nothing until it has that much look-ahead (priming). The window
-starts ``--warmup`` seconds (default 5) after the first ``joint_states`` message -- priming and
-start-up are excluded -- and lasts ``--duration`` seconds of wall time. Counters of the node
+starts once ``joint_states`` have arrived without interruption for ``--warmup`` seconds (default
+5) -- priming, start-up and a re-priming after a start on calm water are excluded -- and lasts ``--duration`` seconds of wall time. Counters of the node
 (overruns, published_steps, the step-to-publish latency histogram) are differenced between the
 first diagnostics report inside the window and the last one inside it.
 
@@ -365,10 +365,20 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
             if time.monotonic() - t_start > args.startup_timeout:
                 raise RuntimeError(f"no joint_states within {args.startup_timeout:g} s:\n{sim.tail()}")
         res["first_output_after_s"] = time.monotonic() - t_start
+        # warm-up: --warmup s of uninterrupted output (a twin that started on calm water and then
+        # restarted on the input clock re-primes for 20 s: that must not be in the window)
+        steady_since = time.monotonic()
+        while time.monotonic() - steady_since < args.warmup:
+            n = len(mon.js)
+            mon.spin(0.5)
+            if len(mon.js) == n:
+                steady_since = time.monotonic()
+            if sim.proc.poll() is not None:
+                raise RuntimeError(f"simulator exited with {sim.proc.returncode}:\n{sim.tail()}")
+        res["window_after_s"] = time.monotonic() - t_start
         if args.rt_priority:       # after start-up (imports, fits, JIT): only the real-time part
             res["sched"] = set_fifo(sim.proc.pid, args.rt_priority) + ", wave_source " + \
                 set_fifo(wave.proc.pid, args.rt_priority)
-        mon.spin(args.warmup)
         w0_ns, c0, load0 = time.time_ns(), cpu_ticks(sim.proc.pid), os.getloadavg()
         m0 = time.monotonic()
         res["rss0_mib"] = rss_mib(sim.proc.pid)
@@ -444,7 +454,8 @@ def print_table(results, args):
     for name, f in rows:
         print(f"{name:<{w0}} " + "".join(f"{f(r):>{cw}}" for r in results))
     for r in results:
-        print(f"  {r['case']}: {r['config']}; {r.get('sched', 'normal scheduling (SCHED_OTHER)')}; first output {r['first_output_after_s']:.1f} s after start; "
+        print(f"  {r['case']}: {r['config']}; {r.get('sched', 'normal scheduling (SCHED_OTHER)')}; first output {r['first_output_after_s']:.1f} s, "
+              f"window from {r['window_after_s']:.1f} s after start; "
               f"latency from {r['lat_source']}; logs {r['log_dir']}")
 
 
@@ -455,7 +466,7 @@ def main(argv=None) -> int:
     ap.add_argument("--config", action="append", default=[], help="an extra case: a configuration file")
     ap.add_argument("--duration", type=float, default=600.0, help="measurement window, wall s (default 600)")
     ap.add_argument("--warmup", type=float, default=5.0,
-                    help="wall s after the first output (i.e. after priming) before the window starts")
+                    help="wall s of uninterrupted output (after priming) before the window starts")
     ap.add_argument("--state-space", action="store_true", help="radiation: method: state_space for every case")
     ap.add_argument("--publish-rate-hz", type=float, default=100.0)
     ap.add_argument("--wave-rate-hz", type=float, default=50.0)
@@ -472,6 +483,8 @@ def main(argv=None) -> int:
     ap.add_argument("--save", action="store_true",
                     help="keep raw joint_states timestamps (raw.npz) and diagnostics (yaml) in the log directory")
     args = ap.parse_args(argv)
+    # SIGTERM: unwind through the finally blocks, which stop the simulator and wave source
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     if not args.duration > 0:
         ap.error("--duration must be > 0")
     work = pathlib.Path(tempfile.mkdtemp(prefix="wec_bench_node_"))
