@@ -159,13 +159,16 @@ class _Reader:
             return _Reader(default, self.key(name), self.source)
         return _Reader(self.data[name], self.key(name), self.source)
 
+    def _get(self, name: str, default):
+        """The key's value, or ``default``; a required key (default None) that is missing is an error."""
+        if name in self.data:
+            return self.data[name]
+        if default is None:
+            raise ConfigError(f"missing key '{self.key(name)}'{_where(self.source)}")
+        return default
+
     def number(self, name: str, default=None, *, low=None, high=None, low_open=False, integer=False):
-        if name not in self.data:
-            if default is None:
-                raise ConfigError(f"missing key '{self.key(name)}'{_where(self.source)}")
-            value = default
-        else:
-            value = self.data[name]
+        value = self._get(name, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(
                 f"'{self.key(name)}' must be a number, got {value!r}{_where(self.source)}")
@@ -182,12 +185,7 @@ class _Reader:
         return value
 
     def string(self, name: str, default=None, choices=None) -> str:
-        if name not in self.data:
-            if default is None:
-                raise ConfigError(f"missing key '{self.key(name)}'{_where(self.source)}")
-            value = default
-        else:
-            value = self.data[name]
+        value = self._get(name, default)
         if not isinstance(value, str):
             raise ConfigError(f"'{self.key(name)}' must be a string, got {value!r}{_where(self.source)}")
         if choices and value not in choices:
