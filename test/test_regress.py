@@ -76,3 +76,20 @@ def test_bag_without_wave_topic_and_corrupt_bag_get_clear_errors(tmp_path):
     out = regress(broken)
     assert out.returncode == 2, out.stdout
     assert "wec-twin regress: error:" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_bag_without_wave_topic_is_refused(tmp_path):
+    from wec_twin.bag_reader import open_bag
+    from wec_twin.bag_writer import BagWriter
+
+    src = open_bag(BAGS_DIR / "single_float_regular")
+    keep = [t for t in src.topics if "wave" not in t]
+    out_path = tmp_path / "no_wave"
+    with BagWriter(out_path, custom_data=src.custom_data) as writer:
+        for t in keep:
+            writer.add_topic(t, src.topics[t].type)
+        for m in src.messages(keep):
+            writer.write(m.topic, m.data, m.log_time_ns)
+    out = regress(out_path)
+    assert out.returncode == 2, out.stdout
+    assert "has no topic 'wave/elevation'" in out.stderr and "Traceback" not in out.stderr
