@@ -93,3 +93,12 @@ def test_bag_without_wave_topic_is_refused(tmp_path):
     out = regress(out_path)
     assert out.returncode == 2, out.stdout
     assert "has no topic 'wave/elevation'" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_player_refuses_a_bag_of_another_configuration(ros_env):
+    args = [sys.executable, "-m", "wec_twin.nodes.player_node", str(BAGS_DIR / "single_float_regular"), "--config"]
+    out = subprocess.run(args + [str(CONFIG_DIR / "two_floats.yaml")], capture_output=True, text=True,
+                         timeout=60, env=ros_env)
+    assert out.returncode == 2
+    assert "recorded with another configuration" in out.stderr and "floats[0].arm_angle_deg" in out.stderr
+    assert "Traceback" not in out.stderr

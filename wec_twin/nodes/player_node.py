@@ -65,6 +65,9 @@ def parse_args(argv):
     ap.add_argument("bag", help="bag directory (rosbag2, MCAP storage)")
     ap.add_argument("--rate", type=float, default=1.0, help="playback rate factor (> 0)")
     ap.add_argument("--loop", action="store_true", help="play again from the start at the end")
+    ap.add_argument("--config", default=None, metavar="YAML",
+                    help="refuse to play unless the bag was recorded with this configuration's floats "
+                         "(count, positions, arms): guards against feeding a twin another platform's bag")
     ap.add_argument("--topics", nargs="+", default=None, help="only these topics")
     ap.add_argument("--clock", type=float, nargs="?", const=100.0, default=None, metavar="HZ",
                     help="publish /clock at HZ (default 100) with the bag time")
@@ -171,6 +174,22 @@ class Player:
                 f"max {e.max():.3f} ms")
 
 
+def check_configuration(bag, config_path) -> None:
+    """BagError unless the bag's recorded floats match those of ``config_path``."""
+    from wec_twin.config import ConfigError, load_config
+    from wec_twin.regress import RegressionError, config_differences, recorded_config
+
+    try:
+        tested = load_config(config_path)
+        _, recorded_raw, _ = recorded_config(bag)
+    except (ConfigError, RegressionError) as exc:
+        raise BagError(str(exc)) from None
+    diffs = [d for d in config_differences(recorded_raw, tested.raw) if d.startswith("floats")]
+    if diffs:
+        raise BagError(f"bag {bag.path} was recorded with another configuration than {config_path}: "
+                       + "; ".join(diffs[:5]) + (" ..." if len(diffs) > 5 else ""))
+
+
 def main(argv=None):
     argv = sys.argv if argv is None else argv
     args = parse_args(remove_ros_args(args=argv)[1:])
@@ -182,6 +201,8 @@ def main(argv=None):
             topics = sorted(t for t, info in bag.topics.items() if info.message_count > 0)
         if not topics:
             raise BagError(f"bag {bag.path} has no messages to play")
+        if args.config:
+            check_configuration(bag, args.config)
         if args.start_offset * 1e9 > bag.duration_ns:
             raise BagError(f"--start-offset {args.start_offset} s is beyond the bag's "
                            f"duration {bag.duration_ns / 1e9:.3f} s")
