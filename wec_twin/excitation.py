@@ -186,6 +186,19 @@ class ElevationExcitation:
         self._buffer[self._pos] = elevation_m
         self._buffer[self._pos + self.n_window] = elevation_m
 
+    def replace(self, age: int, elevation_m: float) -> bool:
+        """Overwrite the sample ``age`` grid steps older than the newest (0 = newest).
+
+        Returns False if that sample has already left the window. Used when late input
+        arrives for times that were filled with calm water.
+        """
+        if not 0 <= age < self.n_window:
+            return False
+        p = (self._pos - age) % self.n_window
+        self._buffer[p] = elevation_m
+        self._buffer[p + self.n_window] = elevation_m
+        return True
+
     def force(self) -> np.ndarray:
         """Force (n_dof,) at the grid time ``latency_s`` behind the newest sample (internal buffer)."""
         window = self._buffer[self._pos + 1:self._pos + 1 + self.n_window]

@@ -35,6 +35,10 @@ Defined behaviours
   node reports at 1 Hz), so a short ERROR between two reports is not lost.
 * The PTO damping of the configuration is checked like a run-time command; an
   unusable value is a :class:`~wec_twin.config.ConfigError` naming the key.
+* Late input after calm water: samples stamped behind the calm-water clock but newer than
+  the last real sample, whose grid times are still inside the excitation's look-ahead
+  window, replace the calm values (pending or already in the impulse-response window):
+  a short dropout of the wave link costs no restart (``rejoined_samples`` counts them).
 """
 from __future__ import annotations
 
@@ -82,6 +86,8 @@ class TwinRuntime:
         self.calm_steps = 0
         self.stale_samples = 0
         self.restarts = 0
+        self.rejoined_samples = 0
+        self._last_real = None
         self.steps = 0
         self.step_time_s = collections.deque(maxlen=1000)
         self.last_newton_iterations = 0
@@ -93,11 +99,16 @@ class TwinRuntime:
         self.resampler = ElevationResampler(self.dt_s, t0_s, max_gap_s=self.max_gap_s)
         self.pending = collections.deque()
         self.primed = False
+        self._last_real = None
 
     # ---- input ----------------------------------------------------------------
     def add_sample(self, t_s: float, elevation_m: float) -> str:
         """Offer one wave sample; returns '' if accepted, else the rejection reason."""
         grid_t = self.input_time_s
+        sane = math.isfinite(t_s) and math.isfinite(elevation_m) and \
+            abs(elevation_m) <= self.filter.max_abs_elevation_m
+        if self.calm and grid_t is not None and sane and t_s <= grid_t and self._rejoin(t_s, elevation_m):
+            return ""
         if (self.calm and grid_t is not None and math.isfinite(t_s) and t_s <= grid_t
                 and math.isfinite(elevation_m) and abs(elevation_m) <= self.filter.max_abs_elevation_m):
             # input (re)appears behind the calm-water clock (e.g. the wave source started after the
@@ -128,12 +139,52 @@ class TwinRuntime:
             self.stale_samples += 1
             return "stale"
         self.pending.extend(self.resampler.add(t_s, elevation_m))
+        self._last_real = None
         if self.calm:
             self.calm = False
             if self.status == WARN and self.status_message.startswith("no wave input"):
                 self._set(OK, "running: wave input resumed")
         self._maybe_prime()
         return ""
+
+    def _rejoin(self, t_s: float, elevation_m: float) -> bool:
+        """Late input for times already filled with calm water, still inside the excitation's look-ahead.
+
+        The calm values are replaced by the interpolated input (pending values, or the samples already
+        in the impulse-response window), so a short dropout of the wave link costs no restart. Returns
+        False when the sample cannot be placed (no real sample before the calm stretch, or too old).
+        """
+        if self._last_real is None or not self.primed or t_s <= self._last_real[0]:
+            return False
+        t_r, e_r = self._last_real
+        rs = self.resampler
+        newest_pushed = rs.next_index - 1 - len(self.pending)     # grid index of the excitation's newest
+        first = int(math.floor((t_r - rs.t0_s) / rs.dt_s + 1e-9)) + 1
+        if newest_pushed - first >= self.twin.elevation_excitation.n_window:
+            return False                                           # gap older than the look-ahead window
+        k = first
+        while rs.grid_time(k) <= t_s + 1e-9:
+            w = (rs.grid_time(k) - t_r) / (t_s - t_r)
+            value = (1.0 - w) * e_r + w * elevation_m
+            if k <= newest_pushed:
+                self.twin.elevation_excitation.replace(newest_pushed - k, value)
+            elif k < rs.next_index:
+                self.pending[k - newest_pushed - 1] = value
+            else:
+                self.pending.append(value)
+                rs.next_index = k + 1
+            k += 1
+        self._last_real = (t_s, elevation_m)
+        self.filter.last_t_s = max(self.filter.last_t_s or t_s, t_s)
+        self.filter.counts["accepted"] += 1
+        self.rejoined_samples += 1
+        if t_s >= self.input_time_s - 1e-9:                       # caught up with the calm clock
+            rs._last = (t_s, elevation_m)
+            self.calm = False
+            self._last_real = None
+            if self.status == WARN and self.status_message.startswith("no wave input"):
+                self._set(OK, "running: wave input resumed (late samples replaced the calm water)")
+        return True
 
     def _set(self, level: int, message: str) -> None:
         self.status, self.status_message = level, message
@@ -160,6 +211,8 @@ class TwinRuntime:
         if self.resampler.t0_s is None:
             self.resampler.t0_s = 0.0
         start = self.resampler.next_index
+        if not self.calm and self._last_real is None:
+            self._last_real = self.resampler._last           # the last real sample before the calm stretch
         self.pending.extend([0.0] * n_steps)
         self.resampler.next_index = start + n_steps
         t_last = self.resampler.grid_time(start + n_steps - 1)

@@ -1,0 +1,50 @@
+"""A short wave-link dropout: calm water bridges it, and the late samples replace the calm values.
+
+The node fills calm water when no sample arrives for ``wave_timeout_s``; when the
+delayed samples then arrive (stamped behind the calm-water clock, but still
+inside the excitation's look-ahead window) they replace the calm values instead
+of restarting the twin, so output never stops and stays close to a run without
+the dropout.
+"""
+import numpy as np
+
+from conftest import CONFIG_DIR
+from wec_twin.config import load_config
+from wec_twin.simulation import make_wave
+from wec_twin.twin_runtime import TwinRuntime
+
+
+def run(cfg, wave, dropout=None):
+    rt = TwinRuntime(cfg)
+    out = {}
+    t = np.arange(0.0, 80.0, 0.02)
+    eta = wave.elevation_m(t, 0.0)
+    delayed = []
+    for ti, ei in zip(t, eta):
+        if dropout and dropout[0] <= ti < dropout[1]:
+            delayed.append((ti, ei))
+            rt.fill_calm(2)                     # what the node does while the link is silent (2 steps per 20 ms)
+            rt.note_calm("no wave input")
+        else:
+            for tj, ej in delayed:              # the delayed samples arrive in a burst
+                assert rt.add_sample(tj, ej) == ""
+            delayed = []
+            assert rt.add_sample(ti, ei) == ""
+        while rt.step():
+            out[int(round(rt.twin.t_s * 100))] = rt.twin.theta_rad[0]
+    return rt, out
+
+
+def test_late_samples_replace_calm_water_without_restart():
+    cfg = load_config(CONFIG_DIR / "single_float.yaml")
+    wave = make_wave(cfg)
+    _, reference = run(cfg, wave)
+    rt, bridged = run(cfg, wave, dropout=(40.0, 41.5))
+    assert rt.restarts == 0
+    assert rt.rejoined_samples == 75 and rt.calm_steps == 150
+    assert rt.status_message.startswith("running")
+    assert sorted(bridged) == sorted(reference)          # no step lost or repeated
+    swing = 0.5 * np.ptp(list(reference.values()))
+    worst = max(abs(bridged[k] - reference[k]) for k in reference)
+    # only forces whose look-ahead saw the calm values before they were replaced differ
+    assert worst < 0.002 * swing, (worst, swing)
