@@ -453,6 +453,7 @@ class SimulatorNode(_Node):
             "newton_iterations": str(rt.last_newton_iterations),
             "solver_failures": str(rt.solver_failures),
             "calm_water_steps": str(rt.calm_steps),
+            "wave_samples_rejoined": str(rt.rejoined_samples),
             "wave_samples_accepted": str(rt.filter.counts["accepted"]),
             "wave_samples_rejected": str(sum(self._rejected.values()) + self._wrong_frame),
             "wave_samples_wrong_frame": str(self._wrong_frame),
