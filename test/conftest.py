@@ -6,6 +6,8 @@ on one machine never see each other's topics.
 """
 import os
 import pathlib
+import signal
+import subprocess
 import sys
 
 import pytest
@@ -33,3 +35,17 @@ def ros_env():
 @pytest.fixture(scope="session")
 def python_exe():
     return sys.executable
+
+
+def stop_process(proc, timeout=10.0):
+    """End a child process: SIGINT, then SIGKILL after ``timeout`` s. Returns its exit code."""
+    if proc is None:
+        return None
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode

@@ -25,7 +25,7 @@ import time
 import pytest
 import yaml
 
-from conftest import CONFIG_DIR, REPO_ROOT
+from conftest import CONFIG_DIR, REPO_ROOT, stop_process
 
 SIM_STATUS_NAME = "wec_twin simulator"
 OK, WARN, ERROR = 0, 1, 2
@@ -92,16 +92,7 @@ def start_simulator(ros_env, config, mode="lockstep", real_time_factor=1.0, log_
 
 def stop(proc, timeout=8.0):
     """SIGINT, then SIGKILL after ``timeout``; returns the exit code."""
-    if proc is None:
-        return None
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
+    return stop_process(proc, timeout)
 
 
 def run_cli(ros_env, *args, timeout=120):

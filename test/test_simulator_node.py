@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import CONFIG_DIR
+from conftest import CONFIG_DIR, stop_process
 from wec_twin.config import load_config
 from wec_twin.simulation import run_batch
 
@@ -29,13 +29,7 @@ RTF = 4.0
 
 
 def stop(proc, timeout=10.0):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop_process(proc, timeout)
 
 
 def node(module, env, log, **params):

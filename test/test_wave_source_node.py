@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import CONFIG_DIR, REPO_ROOT
+from conftest import CONFIG_DIR, REPO_ROOT, stop_process
 from wec_twin import waves as W
 
 PROBE = pathlib.Path(__file__).with_name("wave_probe.py")
@@ -25,13 +25,7 @@ NODE = [sys.executable, "-m", "wec_twin.nodes.wave_source_node", "--ros-args"]
 
 
 def _stop(proc, timeout=5.0):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop_process(proc, timeout)
 
 
 def _params(**kw):
