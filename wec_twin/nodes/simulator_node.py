@@ -78,6 +78,7 @@ class StartupError(Exception):
 def main(args=None) -> int:
     """Run the node until SIGINT/SIGTERM; then let reliable subscribers (the logger) receive
     everything already published before the process exits, so that nothing recorded is lost."""
+    import gc
     import signal
     import threading
 
@@ -95,6 +96,11 @@ def main(args=None) -> int:
         node = SimulatorNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        # real-time hygiene: everything allocated at start-up (numpy, scipy, numba, the model) goes to
+        # the permanent generation, so the cyclic garbage collector's full passes do not rescan it
+        # (on a 300 MB heap such a pass is a stall of tens of ms)
+        gc.collect()
+        gc.freeze()
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)
         node.wait_for_delivery(timeout_s=2.0)
@@ -157,6 +163,9 @@ class SimulatorNode(_Node):
             self.declare_parameter("startup_timeout_s", 10.0,
                                    double_descriptor("wall time to wait for the first wave sample before "
                                                      "starting on calm water (s)", 0.0, 3600.0))
+            self.declare_parameter("input_jitter_buffer_s", 0.1,
+                                   double_descriptor("realtime pacing runs this far behind the newest input, "
+                                                     "so late samples do not starve steps (s)", 0.0, 5.0))
             self.declare_parameter("max_gap_s", 0.5,
                                    double_descriptor("gaps in the wave record up to this are bridged linearly (s)",
                                                      0.0, 60.0))
@@ -184,6 +193,7 @@ class SimulatorNode(_Node):
         self.real_time_factor = p["real_time_factor"]
         self.wave_timeout_s = p["wave_timeout_s"]
         self.startup_timeout_s = self.get_parameter("startup_timeout_s").value
+        self.jitter_buffer_s = self.get_parameter("input_jitter_buffer_s").value
         self.publish_clock = p["publish_clock"]
         dt = self.runtime.dt_s
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate_hz"] * dt))))
@@ -327,7 +337,8 @@ class SimulatorNode(_Node):
             else:
                 return
         if self._wall_anchor is None:
-            self._wall_anchor = (now, rt.sim_time_s)
+            # pace input_jitter_buffer_s behind the input, so a late sample does not starve a step
+            self._wall_anchor = (now + self.jitter_buffer_s / self.real_time_factor, rt.sim_time_s)
         target = self._wall_anchor[1] + (now - self._wall_anchor[0]) * self.real_time_factor
         due = int(math.floor((target - rt.sim_time_s) / rt.dt_s + 0.5))     # the step nearest its due instant
         if self._catch_up and not silent:
@@ -352,7 +363,8 @@ class SimulatorNode(_Node):
             else:
                 # input-limited: re-anchor so that the twin does not race when data arrives
                 due = rt.steps_available
-                self._wall_anchor = (now, rt.sim_time_s + due * rt.dt_s)
+                self._wall_anchor = (now + self.jitter_buffer_s / self.real_time_factor,
+                                     rt.sim_time_s + due * rt.dt_s)
                 self._input_waits += 1
                 schedule = None                 # waiting for input is not an overrun
         self._advance(due, schedule)

@@ -95,6 +95,9 @@ def main(args=None) -> int:
     code = 0
     try:
         node = WaveSourceNode()
+        import gc
+        gc.collect()
+        gc.freeze()      # start-up objects out of the collector's full passes (no stalls while publishing)
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.1)
         code = node.exit_code
