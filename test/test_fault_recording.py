@@ -31,12 +31,21 @@ def _graph(tmp_path, ros_env, python_exe, output_dir, bag_name, wave_s, logger_p
     cfg = fast_config(tmp_path)
     logger = start_logger(ros_env, python_exe, output_dir, bag_name, f"flush_period_s:={FLUSH_S}", *logger_params,
                           log_path=tmp_path / "logger.log")
-    sim, sim_log = start_simulator(ros_env, cfg, mode="lockstep", diagnostics_rate_hz=2.0)
-    h = Harness()
-    h.wait_for_simulator(sim)
-    time.sleep(1.5)                   # logger discovery (its period is 1 s by default)
-    wave = start_wave_source(ros_env, cfg, tmp_path / "wave.log", rate_hz=100.0, duration_s=wave_s,
-                             wait_for_subscribers=2, wait_timeout_s=30.0)
+    sim = h = None
+    try:
+        sim, sim_log = start_simulator(ros_env, cfg, mode="lockstep", diagnostics_rate_hz=2.0)
+        h = Harness()
+        h.wait_for_simulator(sim)
+        time.sleep(1.5)                   # logger discovery (its period is 1 s by default)
+        wave = start_wave_source(ros_env, cfg, tmp_path / "wave.log", rate_hz=100.0, duration_s=wave_s,
+                                 wait_for_subscribers=2, wait_timeout_s=30.0)
+    except BaseException:
+        # a failed start must not leave processes behind (they would talk to later tests)
+        if h is not None:
+            h.close()
+        stop(sim)
+        stop(logger)
+        raise
     return cfg, logger, sim, h, wave
 
 
