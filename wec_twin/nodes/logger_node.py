@@ -193,13 +193,17 @@ class LoggerNode(Node):
             self.dropped += 1
             self._fail(f"write failed: {exc}")
 
+    def _apply_pending_config(self):
+        """Store the latest wec_twin/config YAML in the bag's custom_data (metadata.yaml)."""
+        if self._config_pending is not None:
+            self.writer.set_custom_data(CONFIG_KEY, self._config_pending)
+            self._config_pending = None
+
     def _flush(self):
         if self.writer is None or self.error:
             return
         try:
-            if self._config_pending is not None:
-                self.writer.set_custom_data(CONFIG_KEY, self._config_pending)
-                self._config_pending = None
+            self._apply_pending_config()
             self.writer.flush()
         except BagWriteError as exc:
             self._fail(f"flush failed: {exc}")
@@ -208,8 +212,7 @@ class LoggerNode(Node):
         if self.writer is None or self.error:
             return
         try:
-            if self._config_pending is not None:
-                self.writer.set_custom_data(CONFIG_KEY, self._config_pending)
+            self._apply_pending_config()
             self.writer.close()
             self.get_logger().info(
                 f"closed {self.writer.path}: {self.writer.message_count} messages, "
