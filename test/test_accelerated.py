@@ -195,3 +195,49 @@ def test_without_numba_everything_runs_on_numpy():
     assert out.returncode == 0, out.stderr[-2000:]
     assert "kernel numpy steps 100" in out.stdout
     assert "refused: environment variable WEC_TWIN_KERNEL = 'numba' but numba is not importable" in out.stdout
+
+
+@needs_numba
+def test_compiled_kernels_stay_inside_their_arrays(tmp_path):
+    """Every compiled kernel, compiled afresh with numba's bounds checking (NUMBA_BOUNDSCHECK=1, in a
+    fresh interpreter and cache directory), runs one, two and five floats with both radiation
+    methods without an out-of-bounds access and still equals the numpy reference.
+
+    numba does not check bounds by default: a read past the end of an array returns whatever is in
+    memory there. That is how a work-row length once leaked into a loop bound and made a replay
+    fail now and then (garbage that happened to be NaN, times zero). This is its regression test.
+    """
+    code = (
+        "import numpy as np\n"
+        "from wec_twin import accelerated\n"
+        "from wec_twin.config import load_config\n"
+        "from wec_twin.simulation import Twin\n"
+        "cases = [('single_float', 'convolution'), ('single_float', 'state_space'),\n"
+        "         ('two_floats', 'convolution'), ('two_floats', 'state_space'), ('platform_5', 'convolution')]\n"
+        "for name, method in cases:\n"
+        f"    cfg = load_config({str(CONFIG_DIR)!r} + '/' + name + '.yaml')\n"
+        "    if not cfg.hydro_database_path.is_file():\n"
+        "        print('skip', name); continue\n"
+        "    cfg = cfg.with_overrides(radiation={'method': method}, wave={'ramp_s': 2.0})\n"
+        "    ref = Twin(cfg); fast = Twin(cfg, ref.model.db)\n"
+        "    accelerated.set_kernel(ref, 'numpy'); assert accelerated.set_kernel(fast, 'numba') == 'numba'\n"
+        "    assert fast.integrator.fast\n"
+        "    worst = 0.0\n"
+        "    for _ in range(300):\n"
+        "        ref.step(); fast.step()\n"
+        "        scale = max(np.abs(ref.integrator.q).max(), 1.0)\n"
+        "        worst = max(worst, float(np.abs(ref.integrator.q - fast.integrator.q).max() / scale))\n"
+        "    fast.radiation.reset(); fast.radiation.history_force()\n"
+        "    print('ok', name, method, fast.model.n_joints, worst)\n"
+    )
+    env = dict(os.environ, NUMBA_BOUNDSCHECK="1", NUMBA_CACHE_DIR=str(tmp_path / "numba_cache"))
+    env.pop(accelerated.ENV_VAR, None)
+    env["PYTHONPATH"] = str(REPO_ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=900,
+                         cwd=str(REPO_ROOT))
+    assert out.returncode == 0, (out.stdout + out.stderr)[-3000:]
+    rows = [line.split() for line in out.stdout.splitlines() if line.startswith("ok ")]
+    assert {(r[1], r[2]) for r in rows} >= {("single_float", "convolution"), ("two_floats", "convolution"),
+                                            ("single_float", "state_space"), ("two_floats", "state_space")}
+    for r in rows:
+        assert float(r[4]) < 1e-12, r

@@ -174,10 +174,13 @@ if _numba is not None:
         hinge_z = geom[3]
         rx = geom[4]
         rz = geom[5]
-        minv_q_static = work[0]
-        qd_pred = work[1]
-        qdd_pred = work[2]
-        force = work[3]
+        # work rows are max(n, 2 nc) long: the n-vectors are views of their first n entries
+        # (``_velocity_solve`` takes its length from ``qd``, so a longer view would read past the
+        # end of the (n, n) matrices -- garbage, possibly NaN, times the unused entries)
+        minv_q_static = work[0, :n]
+        qd_pred = work[1, :n]
+        qdd_pred = work[2, :n]
+        force = work[3, :n]
         rhs_lam = work[4]
         rhs = rhs_lam[:nc]
         half_dt2 = 0.5 * dt * dt
