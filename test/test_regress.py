@@ -102,3 +102,27 @@ def test_player_refuses_a_bag_of_another_configuration(ros_env):
     assert out.returncode == 2
     assert "recorded with another configuration" in out.stderr and "floats[0].arm_angle_deg" in out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_recorded_database_path_with_other_content_falls_back_to_the_shipped_one(tmp_path):
+    """A bag records the absolute database path of the recording machine. In another checkout that path
+    can hold a different file of the same name: the replay must use the database whose SHA-256 is the
+    recorded one (the shipped copy), not whatever is at the old path."""
+    from types import SimpleNamespace
+
+    from wec_twin.bag_reader import open_bag
+    from wec_twin.regress import file_sha256, recorded_config
+
+    src = open_bag(BAGS_DIR / "single_float_regular")
+    raw = yaml.safe_load(src.custom_data["wec_twin.config"])
+    shipped = CONFIG_DIR / "hydro" / pathlib.Path(raw["hydro_database"]).name
+    assert raw["hydro_database_sha256"] == file_sha256(shipped)
+    impostor = tmp_path / "elsewhere" / shipped.name
+    impostor.parent.mkdir()
+    impostor.write_bytes(b"not this database")
+    raw["hydro_database"] = str(impostor)
+    bag = SimpleNamespace(custom_data={"wec_twin.config": yaml.safe_dump(raw)}, path=tmp_path / "bag")
+    cfg, used, notes = recorded_config(bag, shipped_hydro_dir=CONFIG_DIR / "hydro")
+    assert pathlib.Path(used["hydro_database"]).resolve() == shipped.resolve()
+    assert cfg.hydro_database_path.resolve() == shipped.resolve()
+    assert any("has other content here" in n and "same SHA-256" in n for n in notes), notes

@@ -95,16 +95,31 @@ def recorded_config(bag, shipped_hydro_dir=None):
     raw = yaml.safe_load(text)
     notes = []
     db = pathlib.Path(str(raw.get("hydro_database", "")))
-    if not db.is_file():
-        from . import resources
+    recorded_sha = raw.get("hydro_database_sha256")
+    # the recorded path is where the database was on the recording machine: here it may be missing,
+    # or be another file of that name (another checkout). Use the first candidate whose content is
+    # the recorded one (SHA-256), else the first that exists (the difference is then reported).
+    from . import resources
 
-        candidates = [pathlib.Path(shipped_hydro_dir) / db.name] if shipped_hydro_dir else []
+    candidates = [db]
+    if shipped_hydro_dir:
+        candidates.append(pathlib.Path(shipped_hydro_dir) / db.name)
+    try:
         candidates.append(resources.share_dir() / "config" / "hydro" / db.name)
-        found = next((c for c in candidates if c.is_file()), None)
-        if found is None:
-            raise RegressionError(f"bag {bag.path}: recorded hydrodynamic database {db} not found here "
-                                  f"(looked for {db.name} among the shipped databases)")
-        notes.append(f"recorded database {db} not on this machine; using shipped {found}")
+    except FileNotFoundError:
+        pass
+    existing = [c for c in dict.fromkeys(candidates) if c.is_file()]
+    found = next((c for c in existing if recorded_sha and file_sha256(c) == recorded_sha), None)
+    if found is None and existing:
+        found = existing[0]
+    if found is None:
+        raise RegressionError(f"bag {bag.path}: recorded hydrodynamic database {db} not found here "
+                              f"(looked for {db.name} among the shipped databases)")
+    if found != db:
+        why = "not on this machine" if not db.is_file() else "has other content here"
+        notes.append(f"recorded database {db} {why}; using shipped {found} (same SHA-256)"
+                     if recorded_sha and file_sha256(found) == recorded_sha else
+                     f"recorded database {db} {why}; using shipped {found}")
         raw["hydro_database"] = str(found)
     try:
         cfg = parse_config(raw, None)
