@@ -10,6 +10,8 @@ Arguments:
   rate_hz           wave_source sample rate (Hz)
   output_dir        where the logger writes its bag directory
   log_level         ROS log level of all three nodes
+  thread_priority   SCHED_FIFO priority of simulator and wave_source after start-up (0 = normal
+                    scheduling; needs CAP_SYS_NICE or an rtprio limit, see docs/node_performance.md)
 Uses only the Jazzy launch / launch_ros APIs.
 """
 import os
@@ -29,6 +31,7 @@ def generate_launch_description():
     rate_hz = ParameterValue(LaunchConfiguration("rate_hz"), value_type=float)
     output_dir = LaunchConfiguration("output_dir")
     log_level = LaunchConfiguration("log_level")
+    thread_priority = ParameterValue(LaunchConfiguration("thread_priority"), value_type=int)
     ros_args = ["--log-level", log_level]
 
     return LaunchDescription([
@@ -40,14 +43,17 @@ def generate_launch_description():
         DeclareLaunchArgument("output_dir", default_value="bags_out",
                               description="directory in which the logger creates its bag"),
         DeclareLaunchArgument("log_level", default_value="info", description="ROS log level"),
+        DeclareLaunchArgument("thread_priority", default_value="0",
+                              description="SCHED_FIFO priority of simulator and wave_source (0 = normal)"),
         Node(package="wec_twin", executable="simulator", name="simulator", output="screen",
-             parameters=[{"config": config, "real_time_factor": real_time_factor}],
+             parameters=[{"config": config, "real_time_factor": real_time_factor,
+                          "thread_priority": thread_priority}],
              ros_arguments=ros_args),
         Node(package="wec_twin", executable="logger", name="logger", output="screen",
              parameters=[{"output_dir": output_dir, "config": config}],
              ros_arguments=ros_args),
         Node(package="wec_twin", executable="wave_source", name="wave_source", output="screen",
              parameters=[{"config": config, "real_time_factor": real_time_factor, "rate_hz": rate_hz,
-                          "wait_for_subscribers": 2}],
+                          "wait_for_subscribers": 2, "thread_priority": thread_priority}],
              ros_arguments=ros_args),
     ])

@@ -8,6 +8,7 @@ wave record (``run_batch(..., excitation='elevation', elevation_sample_rate_hz=5
 to 1e-12; diagnostics; PTO commands; bad start-up input.
 """
 import json
+import os
 import pathlib
 import signal
 import subprocess
@@ -191,6 +192,7 @@ def test_pto_damping_command_changes_the_twin(tmp_path, ros_env):
     ({"config": "/nonexistent/twin.yaml"}, "configuration file not found"),
     ({"publish_rate_hz": -5.0}, "publish_rate_hz"),
     ({"mode": "warp"}, "mode"),
+    ({"thread_priority": 100}, "thread_priority"),
 ])
 def test_bad_startup_input_gives_one_clear_error(tmp_path, ros_env, params, needle):
     proc = subprocess.run([sys.executable, "-m", "wec_twin.nodes.simulator_node", "--ros-args"]
@@ -199,3 +201,35 @@ def test_bad_startup_input_gives_one_clear_error(tmp_path, ros_env, params, need
     assert proc.returncode == 2, proc.stderr
     assert needle in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_thread_priority_runs_the_node_sched_fifo(tmp_path, ros_env):
+    """thread_priority:=3: once start-up is done every thread of the node runs SCHED_FIFO 3 and the
+    node says so in its log and on /diagnostics; where the OS refuses (no CAP_SYS_NICE / rtprio
+    limit) it says that instead, with the remedy, and runs on with normal scheduling."""
+    log_path = tmp_path / "sim.log"
+    with open(log_path, "w") as log:
+        sim = node("simulator_node", ros_env, log, config=str(write_config(tmp_path)), thread_priority=3,
+                   startup_timeout_s=0.5)
+        try:
+            deadline = time.monotonic() + 60
+            text = ""
+            while time.monotonic() < deadline and "thread_priority" not in text and "SCHED_FIFO" not in text:
+                time.sleep(0.2)
+                text = log_path.read_text()
+                assert sim.poll() is None, text
+            policies = set()
+            for task in pathlib.Path(f"/proc/{sim.pid}/task").iterdir():
+                try:
+                    policies.add((os.sched_getscheduler(int(task.name)),
+                                  os.sched_getparam(int(task.name)).sched_priority))
+                except OSError:
+                    pass
+        finally:
+            stop(sim)
+    text = log_path.read_text()
+    if "SCHED_FIFO priority 3 on" in text:
+        assert policies == {(os.SCHED_FIFO, 3)}, policies
+    else:
+        assert "thread_priority 3 refused" in text and "CAP_SYS_NICE" in text, text
+        assert all(pol == os.SCHED_OTHER for pol, _ in policies), policies

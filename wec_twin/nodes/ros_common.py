@@ -54,3 +54,36 @@ def bool_descriptor(text: str) -> ParameterDescriptor:
 
 def finite(x: float) -> bool:
     return math.isfinite(x)
+
+
+def apply_thread_priority(priority: int) -> tuple[bool, str]:
+    """Run every thread of this process (executor and DDS threads; threads started later inherit
+    it) under ``SCHED_FIFO`` at ``priority`` (1-99); 0 leaves normal scheduling (SCHED_OTHER).
+
+    The convention of ros2_control's ``thread_priority``: a real-time node asks for a fixed
+    priority after start-up, so that ordinary work on the machine (builds, kernel threads,
+    other processes) cannot preempt its 100 Hz loop. Needs CAP_SYS_NICE or an ``rtprio``
+    limit (``/etc/security/limits.conf``, ``ulimit -r``) of at least ``priority``; without
+    it nothing changes. Returns (applied, text for the log).
+    """
+    import os
+    import pathlib
+
+    if priority <= 0:
+        return False, "normal scheduling (thread_priority 0)"
+    if not hasattr(os, "sched_setscheduler"):
+        return False, "thread_priority ignored: SCHED_FIFO is not available on this platform"
+    tids = [int(t.name) for t in pathlib.Path("/proc/self/task").iterdir()] if pathlib.Path("/proc/self/task").is_dir() \
+        else [0]
+    done = 0
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            done += 1
+        except ProcessLookupError:      # a thread that just ended
+            continue
+        except OSError as exc:
+            return False, (f"thread_priority {priority} refused ({exc.strerror}): running with normal "
+                           f"scheduling; allow it with CAP_SYS_NICE or an rtprio limit >= {priority} "
+                           f"(ulimit -r, /etc/security/limits.conf)")
+    return True, f"SCHED_FIFO priority {priority} on {done} thread(s)"

@@ -101,6 +101,7 @@ def main(args=None) -> int:
         # (on a 300 MB heap such a pass is a stall of tens of ms)
         gc.collect()
         gc.freeze()
+        node.apply_thread_priority()     # after start-up: only the real-time loop runs at that priority
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)
         node.wait_for_delivery(timeout_s=2.0)
@@ -142,7 +143,7 @@ class SimulatorNode(_Node):
         from wec_twin.waves import WaveConfigError
 
         from .ros_common import (COMMAND_QOS, LATCHED_QOS, OUTPUT_QOS, SENSOR_QOS, bool_descriptor,
-                                 double_descriptor, string_descriptor)
+                                 double_descriptor, integer_descriptor, string_descriptor)
 
         super().__init__(NODE_NAME)
         self._msg = dict(JointState=JointState, WrenchStamped=WrenchStamped, Float64MultiArray=Float64MultiArray,
@@ -175,6 +176,10 @@ class SimulatorNode(_Node):
             self.declare_parameter("markers_rate_hz", 10.0, double_descriptor("markers rate (Hz); 0 = off", 0.0, 100.0))
             self.declare_parameter("diagnostics_rate_hz", 1.0,
                                    double_descriptor("diagnostics rate (Hz)", 0.1, 100.0))
+            self.declare_parameter("thread_priority", 0,
+                                   integer_descriptor("SCHED_FIFO priority of the node's threads once start-up "
+                                                      "is done (1-99; 0 = normal scheduling); needs "
+                                                      "CAP_SYS_NICE or an rtprio limit, else a warning", 0, 99))
         except ParameterException as exc:
             raise StartupError(f"bad parameter: {exc}") from None
         p = {name: self.get_parameter(name).value for name in
@@ -239,6 +244,7 @@ class SimulatorNode(_Node):
         self._damping_refused = 0
         self._catch_up = False
         self._t_start = time.monotonic()
+        self.scheduling = "normal scheduling (start-up)"
 
         period = min(0.01, max(0.001, dt / self.real_time_factor)) if self.mode == "realtime" else 0.002
         self.timer = self.create_timer(period, self._tick)
@@ -249,7 +255,20 @@ class SimulatorNode(_Node):
         self.get_logger().info(
             f"twin '{self.config.name}' ({self.n_hinges} hinge(s)) from {path}, dt = {dt} s, mode = {self.mode}, "
             f"real_time_factor = {self.real_time_factor}, output every {self.publish_every} step(s), "
-            f"latency behind wave input = {self.runtime.latency_s:.2f} s")
+            f"latency behind wave input = {self.runtime.latency_s:.2f} s; radiation: "
+            f"{self.runtime.twin.model.radiation_note}")
+
+    def apply_thread_priority(self) -> None:
+        """``thread_priority`` parameter: SCHED_FIFO for the node's threads (see ros_common)."""
+        from .ros_common import apply_thread_priority
+
+        priority = self.get_parameter("thread_priority").value
+        applied, text = apply_thread_priority(priority)
+        self.scheduling = text
+        if priority and not applied:
+            self.get_logger().warning(text)
+        elif applied:
+            self.get_logger().info(text)
 
     def wait_for_delivery(self, timeout_s: float) -> None:
         """Block until reliable subscribers acknowledged every published output (bounded)."""
@@ -472,6 +491,7 @@ class SimulatorNode(_Node):
             "wave_clock_restarts": str(rt.restarts),
             "pto_damping_n_m_s": ",".join(f"{b:g}" for b in rt.twin.model.pto.damping_n_m_s),
             "pto_commands_refused": str(self._damping_refused),
+            "scheduling": self.scheduling,
         }
         for reason, n in sorted(self._rejected.items()):
             values[f"wave_samples_rejected_{reason}"] = str(n)

@@ -27,6 +27,8 @@ Parameters (all with ranges in their descriptors):
   wave_type, height_m, omega_rad_s, hs_m, tp_s, ramp_s, seed, record_file: overrides of the
                               ``wave:`` keys (unset = value from the configuration; note that the
                               configuration's ramp_s still applies when only wave_type is overridden)
+  thread_priority (int, 0)    SCHED_FIFO priority [0, 99] once start-up is done; 0 = normal scheduling
+                              (refused without CAP_SYS_NICE / rtprio limit: WARN, runs on normally)
 
 QoS: reliable / volatile, keep last 1000, so both reliable and best-effort
 subscribers match. SIGINT/SIGTERM end the node cleanly (exit 0). Bad parameters,
@@ -98,6 +100,11 @@ def main(args=None) -> int:
         import gc
         gc.collect()
         gc.freeze()      # start-up objects out of the collector's full passes (no stalls while publishing)
+        from .ros_common import apply_thread_priority
+        priority = node.get_parameter("thread_priority").value
+        applied, text = apply_thread_priority(priority)
+        if priority:
+            (node.get_logger().info if applied else node.get_logger().warning)(text)
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.1)
         code = node.exit_code
@@ -171,6 +178,10 @@ class WaveSourceNode(_Node):
             self.declare_parameter("ramp_s", Parameter.Type.DOUBLE, fdesc("override wave.ramp_s", 0.0, 3600.0))
             self.declare_parameter("seed", Parameter.Type.INTEGER, idesc("override wave.seed", 0, 2**31 - 1))
             self.declare_parameter("record_file", "", sdesc("override wave.record_file (CSV time_s, elevation_m)"))
+            self.declare_parameter("thread_priority", 0,
+                                   idesc("SCHED_FIFO priority of the node's threads once start-up is done "
+                                         "(1-99; 0 = normal scheduling); needs CAP_SYS_NICE or an rtprio "
+                                         "limit, else a warning", 0, 99))
         except ParameterException as exc:  # out of range, wrong type
             hint = " (give doubles with a decimal point, e.g. 2.0)" if "expecting type 'DOUBLE'" in str(exc) else ""
             raise ConfigurationError(f"bad parameter: {exc}{hint}") from None
