@@ -111,11 +111,14 @@ class WecModel:
     def make_radiation(self):
         rc = self.config.radiation
         if rc.method == "state_space":
-            from .state_space import StateSpaceRadiation   # optional faster realisation
+            # optional faster realisation; fitted once per set of inputs, then loaded from the cache
+            from .state_space_cache import fit_or_load
 
-            return StateSpaceRadiation.fit(self.db.omega_rad_s, self.db.radiation_damping, self.dt_s,
-                                           rc.kernel_duration_s, rc.state_space_max_order,
-                                           rc.state_space_tolerance)
+            realisation, self.radiation_note = fit_or_load(
+                self.db.omega_rad_s, self.db.radiation_damping, self.dt_s, rc.kernel_duration_s,
+                rc.state_space_max_order, rc.state_space_tolerance)
+            return realisation
+        self.radiation_note = f"convolution over {rc.kernel_duration_s:g} s"
         return ConvolutionRadiation(self.db.omega_rad_s, self.db.radiation_damping, self.dt_s,
                                     rc.kernel_duration_s)
 
