@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import math
 import os
 import pathlib
@@ -150,6 +151,15 @@ def cpu_ticks(pid: int) -> int:
     return int(fields[11]) + int(fields[12])          # fields 14, 15 of proc(5)
 
 
+def page_faults(pid: int) -> tuple[int, int]:
+    """(minor, major) page faults of a process so far, from /proc/<pid>/stat (fields 10, 12 of proc(5)).
+    A major fault is a page read back from disk: on a machine that reclaims page cache (proactive
+    reclaim, memory pressure) a stall of milliseconds in whichever thread touches the page."""
+    text = pathlib.Path(f"/proc/{pid}/stat").read_text()
+    fields = text[text.rindex(")") + 2:].split()
+    return int(fields[7]), int(fields[9])
+
+
 def rss_mib(pid: int) -> float:
     for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -157,16 +167,32 @@ def rss_mib(pid: int) -> float:
     return float("nan")
 
 
-def set_fifo(pid: int, priority: int) -> str:
-    """SCHED_FIFO for every thread of ``pid`` (threads created later inherit it from the main thread)."""
-    done = 0
+def probe_result(probe, m0: float, m1: float) -> dict:
+    """Stalls the machine stall probe (bench/stall_probe.py) saw inside the window [m0, m1] (monotonic s)."""
+    try:
+        out, _ = probe.communicate(timeout=10)
+        data = json.loads(out.strip().splitlines()[-1])
+    except (subprocess.TimeoutExpired, ValueError, IndexError) as exc:
+        probe.kill()
+        return {"probe": f"probe failed: {exc}"}
+    late = [(t, ms) for t, ms in data["late"] if m0 <= t <= m1]
+    return {"probe_stalls_10ms": sum(ms > 10.0 for _, ms in late),
+            "probe_stalls_5ms": sum(ms > 5.0 for _, ms in late),
+            "probe_max_ms": max((ms for _, ms in late), default=0.0),
+            "probe": f"stall probe {data['scheduling']}, {data['wakeups']} wake-ups"}
+
+
+def sched_of(pid: int) -> str:
+    """Scheduling policies of the threads of ``pid``, e.g. 'SCHED_FIFO 10 x 9' (what the node applied)."""
+    names = {os.SCHED_OTHER: "SCHED_OTHER", os.SCHED_FIFO: "SCHED_FIFO", os.SCHED_RR: "SCHED_RR"}
+    seen = {}
     for task in pathlib.Path(f"/proc/{pid}/task").iterdir():
         try:
-            os.sched_setscheduler(int(task.name), os.SCHED_FIFO, os.sched_param(priority))
-            done += 1
-        except OSError as exc:
-            return f"SCHED_FIFO refused: {exc}"
-    return f"SCHED_FIFO {priority} ({done} threads)"
+            key = (names.get(os.sched_getscheduler(int(task.name)), "?"), os.sched_getparam(int(task.name)).sched_priority)
+        except OSError:
+            continue
+        seen[key] = seen.get(key, 0) + 1
+    return ", ".join(f"{pol} {prio} x {n}" for (pol, prio), n in sorted(seen.items()))
 
 
 class Child:
@@ -346,16 +372,18 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
     ctx = rclpy.Context()
     rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     mon = Monitor(ctx)
-    sim = wave = None
+    sim = wave = probe = None
     res = {"case": label, "config": str(config), "radiation": radiation_method(config),
            "kernel": kernel_report(args.kernel).split(",")[0]}
     try:
         sim = Child("simulator", "wec_twin.nodes.simulator_node",
                     {"config": str(config), "mode": "realtime", "real_time_factor": "1.0",
-                     "publish_rate_hz": repr(float(args.publish_rate_hz))}, log_dir, env)
+                     "publish_rate_hz": repr(float(args.publish_rate_hz)),
+                     "thread_priority": int(args.rt_priority)}, log_dir, env)
         wave = Child("wave_source", "wec_twin.nodes.wave_source_node",
                      {"config": str(config), "rate_hz": repr(float(args.wave_rate_hz)), "real_time_factor": "1.0",
-                      "wait_for_subscribers": 1, "wait_timeout_s": "600.0"}, log_dir, env)
+                      "wait_for_subscribers": 1, "wait_timeout_s": "600.0",
+                      "thread_priority": int(args.rt_priority)}, log_dir, env)
         t_start = time.monotonic()
         while not mon.js:
             mon.spin(0.2)
@@ -376,12 +404,15 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
             if sim.proc.poll() is not None:
                 raise RuntimeError(f"simulator exited with {sim.proc.returncode}:\n{sim.tail()}")
         res["window_after_s"] = time.monotonic() - t_start
-        if args.rt_priority:       # after start-up (imports, fits, JIT): only the real-time part
-            res["sched"] = set_fifo(sim.proc.pid, args.rt_priority) + ", wave_source " + \
-                set_fifo(wave.proc.pid, args.rt_priority)
+        if args.rt_priority:       # the nodes' thread_priority parameter, applied after their start-up
+            res["sched"] = (f"simulator: {sched_of(sim.proc.pid)}, wave_source: {sched_of(wave.proc.pid)}")
+        probe = subprocess.Popen([sys.executable, str(REPO / "bench" / "stall_probe.py"), "--priority",
+                                  str(int(args.rt_priority))], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                 stdin=subprocess.DEVNULL, text=True)
         w0_ns, c0, load0 = time.time_ns(), cpu_ticks(sim.proc.pid), os.getloadavg()
         m0 = time.monotonic()
         res["rss0_mib"] = rss_mib(sim.proc.pid)
+        f0 = page_faults(sim.proc.pid)
         loads = [load0[0]]
         next_print = m0 + 60.0
         while (left := m0 + args.duration - time.monotonic()) > 0:
@@ -397,7 +428,11 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
                       f"load {os.getloadavg()[0]:.1f}", flush=True)
         m1 = time.monotonic()
         c1, w1_ns, load1 = cpu_ticks(sim.proc.pid), time.time_ns(), os.getloadavg()
+        probe.send_signal(signal.SIGINT)
+        res.update(probe_result(probe, m0, m1))
         res["rss1_mib"] = rss_mib(sim.proc.pid)
+        f1 = page_faults(sim.proc.pid)
+        res["minor_faults"], res["major_faults"] = f1[0] - f0[0], f1[1] - f0[1]
         mon.spin(1.5)                  # the diagnostics report just after the window is not used
         res["cpu_share"] = (c1 - c0) / CLK_TCK / (m1 - m0)
         res["load_start"], res["load_end"], res["load_mean"] = load0[0], load1[0], float(np.mean(loads))
@@ -408,6 +443,9 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
                                 window_ns=np.array([w0_ns, w1_ns], dtype=np.int64))
             (log_dir / "diagnostics.yaml").write_text(yaml.safe_dump([[t, v] for t, v in mon.diag]))
     finally:
+        if probe is not None and probe.poll() is None:
+            probe.kill()
+            probe.wait()
         for c in (sim, wave):              # simulator first: it would go on on calm water
             if c is not None:
                 c.stop()
@@ -443,6 +481,10 @@ def print_table(results, args):
         ("DDS delivery p50/p99 ms", lambda r: f"{fmt(r.get('dds_p50_ms'))}/{fmt(r.get('dds_p99_ms'))}"),
         ("solver failures / calm steps", lambda r: f"{r['solver_failures']} / {r['calm_steps']}"),
         ("input waits (re-anchors) / twin restarts", lambda r: f"{r.get('input_waits', '-')} / {r['restarts']}"),
+        ("stall probe: wake-ups > 10 ms / > 5 ms late", lambda r: f"{r.get('probe_stalls_10ms', '-')} / "
+                                                                  f"{r.get('probe_stalls_5ms', '-')}"),
+        ("stall probe: latest wake-up ms", lambda r: fmt(r.get("probe_max_ms"), ".1f")),
+        ("simulator page faults minor / major", lambda r: f"{r['minor_faults']} / {r['major_faults']}"),
         ("simulator RSS start -> end MiB", lambda r: f"{r['rss0_mib']:.0f} -> {r['rss1_mib']:.0f}"),
         ("load avg start / mean / end", lambda r: f"{r['load_start']:.1f} / {r['load_mean']:.1f} / {r['load_end']:.1f}"),
     ]
@@ -454,7 +496,8 @@ def print_table(results, args):
     for name, f in rows:
         print(f"{name:<{w0}} " + "".join(f"{f(r):>{cw}}" for r in results))
     for r in results:
-        print(f"  {r['case']}: {r['config']}; {r.get('sched', 'normal scheduling (SCHED_OTHER)')}; first output {r['first_output_after_s']:.1f} s, "
+        print(f"  {r['case']}: {r['config']}; {r.get('sched', 'normal scheduling (SCHED_OTHER)')}; "
+              f"{r.get('probe', 'no stall probe')}; first output {r['first_output_after_s']:.1f} s, "
               f"window from {r['window_after_s']:.1f} s after start; "
               f"latency from {r['lat_source']}; logs {r['log_dir']}")
 
@@ -475,9 +518,9 @@ def main(argv=None) -> int:
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID of the first case (+1 per further case); default 201 + pid %% 25")
     ap.add_argument("--rt-priority", type=int, default=0,
-                    help="after start-up, run the simulator's and the wave source's threads SCHED_FIFO at "
-                         "this priority (1-99; 0 = normal scheduling, the default): shows what the node does "
-                         "when the OS does not preempt it for other work")
+                    help="thread_priority parameter of the simulator and the wave source: SCHED_FIFO at "
+                         "this priority once their start-up is done (1-99; 0 = normal scheduling, the "
+                         "default): what the node does when the OS does not preempt it for other work")
     ap.add_argument("--kernel", choices=("numpy", "numba", "auto"), default=None,
                     help="WEC_TWIN_KERNEL for the simulator (default: inherited; unset = auto)")
     ap.add_argument("--save", action="store_true",

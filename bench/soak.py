@@ -108,11 +108,12 @@ def ros(args) -> int:
 
     logger = spawn("logger", "wec_twin.nodes.logger_node", "--ros-args", "-p", f"output_dir:={work}",
                    "-p", "bag_name:=soak")
+    prio = f"thread_priority:={int(args.thread_priority)}"
     sim = spawn("simulator", "wec_twin.nodes.simulator_node", "--ros-args", "-p", f"config:={args.config}",
-                "-p", "mode:=realtime")
+                "-p", "mode:=realtime", "-p", prio)
     time.sleep(3.0)
     wave = spawn("wave_source", "wec_twin.nodes.wave_source_node", "--ros-args", "-p", f"config:={args.config}",
-                 "-p", "wait_for_subscribers:=2")
+                 "-p", "wait_for_subscribers:=2", "-p", prio)
     rclpy.init()
     node = rclpy.create_node("soak_monitor")
     diags = []
@@ -162,6 +163,22 @@ def ros(args) -> int:
           f"(the simulator's last report can trail its final steps by up to 1 s of output)")
     print(f"  overruns first report {first['overruns']}, last {last['overruns']}; "
           f"step-to-publish p99 {last['step_to_publish_p99_ms']} ms; solver failures {last['solver_failures']}")
+    # growth: overruns and step time per slice of the run (a degrading twin shows rising numbers)
+    paced = [d for d in diags if d[2].get("sim_time_s") not in (None, "none")]
+    if len(paced) > 20:
+        t_first = paced[0][0]
+        n_slices = max(1, min(6, int(round((paced[-1][0] - t_first) / 600.0))))
+        span = (paced[-1][0] - t_first) / n_slices
+        cells = []
+        for k in range(n_slices):
+            sl = [d for d in paced if t_first + k * span <= d[0] <= t_first + (k + 1) * span]
+            if len(sl) < 2:
+                continue
+            dover = int(sl[-1][2]["overruns"]) - int(sl[0][2]["overruns"])
+            step = float(np.mean([float(d[2]["step_time_mean_ms"]) for d in sl]))
+            cells.append(f"{dover} ({step:.3f} ms)")
+        print(f"  overruns (mean step time) per {span / 60:.0f}-min slice: " + ", ".join(cells))
+    print(f"  scheduling: {last.get('scheduling', '?')}")
     print(f"  constraint residual max {last['constraint_residual_max_m']} m")
     if len(rss_sim) > 2:
         r0, r1 = rss_sim[1][1], rss_sim[-1][1]
@@ -180,6 +197,8 @@ def main() -> int:
     r = sub.add_parser("ros")
     r.add_argument("--minutes", type=float, default=2.0)
     r.add_argument("--config", default=str(REPO / "config" / "single_float.yaml"))
+    r.add_argument("--thread-priority", type=int, default=0,
+                   help="thread_priority parameter of simulator and wave_source (SCHED_FIFO; 0 = normal)")
     args = ap.parse_args()
     return headless(args) if args.mode == "headless" else ros(args)
 
