@@ -176,10 +176,25 @@ def probe_result(probe, m0: float, m1: float) -> dict:
         probe.kill()
         return {"probe": f"probe failed: {exc}"}
     late = [(t, ms) for t, ms in data["late"] if m0 <= t <= m1]
-    return {"probe_stalls_10ms": sum(ms > 10.0 for _, ms in late),
+    return {"probe_events": late,"probe_stalls_10ms": sum(ms > 10.0 for _, ms in late),
             "probe_stalls_5ms": sum(ms > 5.0 for _, ms in late),
             "probe_max_ms": max((ms for _, ms in late), default=0.0),
             "probe": f"stall probe {data['scheduling']}, {data['wakeups']} wake-ups"}
+
+
+def coincident(late_events, probe_events, realtime_minus_monotonic_ns, slack_ms=2.0) -> str | None:
+    """How many late publishes (monitor: publish instant, lateness) overlap a stall the probe saw
+    (its sleep started at t, it woke ``lateness`` after it should have; > 5 ms stalls only)."""
+    if not late_events:
+        return None
+    stalls = [((t + 1e-3) * 1e9 + realtime_minus_monotonic_ns, ms) for t, ms in probe_events if ms > 5.0]
+    slack = slack_ms * 1e6
+    hit = 0
+    for pub_ns, late_ms in late_events:
+        a, b = pub_ns - late_ms * 1e6 - slack, pub_ns + slack
+        if any(s0 < b and s0 + ms * 1e6 > a for s0, ms in stalls):
+            hit += 1
+    return f"{hit} of {len(late_events)}"
 
 
 def sched_of(pid: int) -> str:
@@ -342,6 +357,8 @@ def analyse(mon: Monitor, w0_ns: int, w1_ns: int, period_ns: int) -> dict:
         # the earliest publish can be up to half a period before its due instant (the node takes a
         # step at the tick nearest to it), so "late by more than one period" is > 1.5 periods here
         res["late_n"] = int(np.sum(late > 1.5 * period_ns * 1e-6))
+        sel = late > 1.5 * period_ns * 1e-6
+        res["late_events"] = list(zip(js[sel, 1].tolist(), late[sel].tolist()))    # (publish ns, late ms)
         res["late_p50_ms"], res["late_p99_ms"] = np.percentile(late, [50, 99])
         res["late_max_ms"] = float(late.max())
         dds = (js[:, 2] - js[:, 1]) * 1e-6
@@ -409,6 +426,7 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
         probe = subprocess.Popen([sys.executable, str(REPO / "bench" / "stall_probe.py"), "--priority",
                                   str(int(args.rt_priority))], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                  stdin=subprocess.DEVNULL, text=True)
+        realtime_minus_monotonic_ns = time.time_ns() - time.monotonic_ns()
         w0_ns, c0, load0 = time.time_ns(), cpu_ticks(sim.proc.pid), os.getloadavg()
         m0 = time.monotonic()
         res["rss0_mib"] = rss_mib(sim.proc.pid)
@@ -438,6 +456,8 @@ def run_case(label, config, args, work: pathlib.Path, domain_id: int) -> dict:
         res["load_start"], res["load_end"], res["load_mean"] = load0[0], load1[0], float(np.mean(loads))
         res["wall_s"] = m1 - m0
         res.update(analyse(mon, w0_ns, w1_ns, period_ns))
+        res["late_with_probe_stall"] = coincident(res.pop("late_events", []), res.pop("probe_events", []),
+                                                  realtime_minus_monotonic_ns)
         if args.save:
             np.savez_compressed(log_dir / "raw.npz", joint_states_ns=np.array(mon.js, dtype=np.int64),
                                 window_ns=np.array([w0_ns, w1_ns], dtype=np.int64))
@@ -483,6 +503,7 @@ def print_table(results, args):
         ("input waits (re-anchors) / twin restarts", lambda r: f"{r.get('input_waits', '-')} / {r['restarts']}"),
         ("stall probe: wake-ups > 10 ms / > 5 ms late", lambda r: f"{r.get('probe_stalls_10ms', '-')} / "
                                                                   f"{r.get('probe_stalls_5ms', '-')}"),
+        ("late publishes during a probe stall > 5 ms", lambda r: r.get("late_with_probe_stall") or "-"),
         ("stall probe: latest wake-up ms", lambda r: fmt(r.get("probe_max_ms"), ".1f")),
         ("simulator page faults minor / major", lambda r: f"{r['minor_faults']} / {r['major_faults']}"),
         ("simulator RSS start -> end MiB", lambda r: f"{r['rss0_mib']:.0f} -> {r['rss1_mib']:.0f}"),
