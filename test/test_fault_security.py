@@ -60,10 +60,15 @@ def test_package_never_uses_code_executing_parsers():
     for f in files:
         hits += [f"{f.relative_to(REPO_ROOT)}: {why}" for why in _flags(f.read_text())]
     assert not hits, hits
-    # every np.load in the package leaves allow_pickle at its safe default (False)
+    # every np.load in the package keeps allow_pickle at False: the default, or said explicitly
+    loads = 0
     for f in files:
         for m in re.finditer(r"np\.load\(([^)]*)\)", f.read_text()):
-            assert "allow_pickle" not in m.group(1), f"{f}: {m.group(0)}"
+            loads += 1
+            args = m.group(1).replace(" ", "")
+            assert "allow_pickle" not in args or "allow_pickle=False" in args, f"{f}: {m.group(0)}"
+            assert "allow_pickle=True" not in args, f"{f}: {m.group(0)}"
+    assert loads >= 1          # the state-space cache reads .npz files
 
 
 def test_forbidden_pattern_check_can_fail(tmp_path):
