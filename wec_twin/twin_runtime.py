@@ -105,14 +105,15 @@ class TwinRuntime:
     def add_sample(self, t_s: float, elevation_m: float) -> str:
         """Offer one wave sample; returns '' if accepted, else the rejection reason."""
         grid_t = self.input_time_s
-        sane = math.isfinite(t_s) and math.isfinite(elevation_m) and \
-            abs(elevation_m) <= self.filter.max_abs_elevation_m
-        if self.calm and grid_t is not None and sane and t_s <= grid_t and self._rejoin(t_s, elevation_m):
+        behind_calm_clock = (self.calm and grid_t is not None and math.isfinite(t_s) and t_s <= grid_t
+                             and math.isfinite(elevation_m)
+                             and abs(elevation_m) <= self.filter.max_abs_elevation_m)
+        if behind_calm_clock and self._rejoin(t_s, elevation_m):
             return ""
-        if (self.calm and grid_t is not None and math.isfinite(t_s) and t_s <= grid_t
-                and math.isfinite(elevation_m) and abs(elevation_m) <= self.filter.max_abs_elevation_m):
+        if behind_calm_clock:
             # input (re)appears behind the calm-water clock (e.g. the wave source started after the
-            # twin began on calm water): follow the input clock instead of rejecting it for ever
+            # twin began on calm water) and cannot rejoin it: follow the input clock instead of
+            # rejecting it for ever
             self.restarts += 1
             self.twin.reset_to_rest()
             self._new_grid(None)
