@@ -214,7 +214,9 @@ def test_thread_priority_runs_the_node_sched_fifo(tmp_path, ros_env):
         try:
             deadline = time.monotonic() + 60
             text = ""
-            while time.monotonic() < deadline and "thread_priority" not in text and "SCHED_FIFO" not in text:
+            # the node's own verdict line (the log also holds this test's tmp path, which names the test)
+            while (time.monotonic() < deadline and "SCHED_FIFO priority 3 on" not in text
+                   and "thread_priority 3 refused" not in text):
                 time.sleep(0.2)
                 text = log_path.read_text()
                 assert sim.poll() is None, text
