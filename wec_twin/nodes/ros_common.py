@@ -73,8 +73,8 @@ def apply_thread_priority(priority: int) -> tuple[bool, str]:
         return False, "normal scheduling (thread_priority 0)"
     if not hasattr(os, "sched_setscheduler"):
         return False, "thread_priority ignored: SCHED_FIFO is not available on this platform"
-    tids = [int(t.name) for t in pathlib.Path("/proc/self/task").iterdir()] if pathlib.Path("/proc/self/task").is_dir() \
-        else [0]
+    tasks = pathlib.Path("/proc/self/task")
+    tids = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]      # 0 = the calling thread
     done = 0
     for tid in tids:
         try:
@@ -87,3 +87,25 @@ def apply_thread_priority(priority: int) -> tuple[bool, str]:
                            f"scheduling; allow it with CAP_SYS_NICE or an rtprio limit >= {priority} "
                            f"(ulimit -r, /etc/security/limits.conf)")
     return True, f"SCHED_FIFO priority {priority} on {done} thread(s)"
+
+
+def enter_real_time(node) -> str:
+    """What a wec_twin node does between start-up and its real-time loop; returns the scheduling text.
+
+    1. ``gc.collect(); gc.freeze()``: everything allocated at start-up (numpy, scipy, numba, the
+       model) goes to the permanent generation, so the cyclic collector's full passes do not rescan
+       it (on a 300 MB heap such a pass is a stall of tens of ms).
+    2. The node's ``thread_priority`` parameter (:func:`apply_thread_priority`): logged at INFO
+       when applied, at WARN (with the remedy) when the OS refuses it.
+    """
+    import gc
+
+    gc.collect()
+    gc.freeze()
+    priority = node.get_parameter("thread_priority").value
+    applied, text = apply_thread_priority(priority)
+    if applied:
+        node.get_logger().info(text)
+    elif priority:
+        node.get_logger().warning(text)
+    return text

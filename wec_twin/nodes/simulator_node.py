@@ -78,13 +78,14 @@ class StartupError(Exception):
 def main(args=None) -> int:
     """Run the node until SIGINT/SIGTERM; then let reliable subscribers (the logger) receive
     everything already published before the process exits, so that nothing recorded is lost."""
-    import gc
     import signal
     import threading
 
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
+
+    from .ros_common import enter_real_time
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -96,12 +97,7 @@ def main(args=None) -> int:
         node = SimulatorNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        # real-time hygiene: everything allocated at start-up (numpy, scipy, numba, the model) goes to
-        # the permanent generation, so the cyclic garbage collector's full passes do not rescan it
-        # (on a 300 MB heap such a pass is a stall of tens of ms)
-        gc.collect()
-        gc.freeze()
-        node.apply_thread_priority()     # after start-up: only the real-time loop runs at that priority
+        node.scheduling = enter_real_time(node)     # gc.freeze, thread_priority: only the loop runs at it
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)
         node.wait_for_delivery(timeout_s=2.0)
@@ -257,18 +253,6 @@ class SimulatorNode(_Node):
             f"real_time_factor = {self.real_time_factor}, output every {self.publish_every} step(s), "
             f"latency behind wave input = {self.runtime.latency_s:.2f} s; radiation: "
             f"{self.runtime.twin.model.radiation_note}")
-
-    def apply_thread_priority(self) -> None:
-        """``thread_priority`` parameter: SCHED_FIFO for the node's threads (see ros_common)."""
-        from .ros_common import apply_thread_priority
-
-        priority = self.get_parameter("thread_priority").value
-        applied, text = apply_thread_priority(priority)
-        self.scheduling = text
-        if priority and not applied:
-            self.get_logger().warning(text)
-        elif applied:
-            self.get_logger().info(text)
 
     def wait_for_delivery(self, timeout_s: float) -> None:
         """Block until reliable subscribers acknowledged every published output (bounded)."""

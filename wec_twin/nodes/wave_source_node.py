@@ -97,14 +97,8 @@ def main(args=None) -> int:
     code = 0
     try:
         node = WaveSourceNode()
-        import gc
-        gc.collect()
-        gc.freeze()      # start-up objects out of the collector's full passes (no stalls while publishing)
-        from .ros_common import apply_thread_priority
-        priority = node.get_parameter("thread_priority").value
-        applied, text = apply_thread_priority(priority)
-        if priority:
-            (node.get_logger().info if applied else node.get_logger().warning)(text)
+        from .ros_common import enter_real_time
+        enter_real_time(node)        # gc.freeze, thread_priority: only the publishing loop runs at it
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.1)
         code = node.exit_code
