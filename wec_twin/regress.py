@@ -109,17 +109,15 @@ def recorded_config(bag, shipped_hydro_dir=None):
     except FileNotFoundError:
         pass
     existing = [c for c in dict.fromkeys(candidates) if c.is_file()]
-    found = next((c for c in existing if recorded_sha and file_sha256(c) == recorded_sha), None)
-    if found is None and existing:
-        found = existing[0]
-    if found is None:
+    if not existing:
         raise RegressionError(f"bag {bag.path}: recorded hydrodynamic database {db} not found here "
                               f"(looked for {db.name} among the shipped databases)")
+    same = next((c for c in existing if recorded_sha and file_sha256(c) == recorded_sha), None)
+    found = same if same is not None else existing[0]
     if found != db:
         why = "not on this machine" if not db.is_file() else "has other content here"
-        notes.append(f"recorded database {db} {why}; using shipped {found} (same SHA-256)"
-                     if recorded_sha and file_sha256(found) == recorded_sha else
-                     f"recorded database {db} {why}; using shipped {found}")
+        notes.append(f"recorded database {db} {why}; using shipped {found}"
+                     + (" (same SHA-256)" if same is not None else ""))
         raw["hydro_database"] = str(found)
     try:
         cfg = parse_config(raw, None)
