@@ -130,9 +130,7 @@ def fit_or_load(omega_rad_s, radiation_damping, dt_s: float, kernel_duration_s: 
             if realisation.dt_s == float(dt_s) and realisation.n_dof == np.asarray(radiation_damping).shape[1]:
                 return realisation, f"state-space realisation loaded from cache {path}"
             problem = "entry does not match the inputs; "
-        except (OSError, ValueError, KeyError, EOFError) as exc:
-            problem = f"unreadable entry ({type(exc).__name__}: {exc}); "
-        except Exception as exc:            # a corrupt zip member, a bad array: refit, never fail
+        except Exception as exc:    # OSError, ValueError, a corrupt zip member, a bad array: refit, never fail
             problem = f"unreadable entry ({type(exc).__name__}: {exc}); "
     realisation = fit()
     try:
