@@ -176,7 +176,7 @@ def probe_result(probe, m0: float, m1: float) -> dict:
         probe.kill()
         return {"probe": f"probe failed: {exc}"}
     late = [(t, ms) for t, ms in data["late"] if m0 <= t <= m1]
-    return {"probe_events": late,"probe_stalls_10ms": sum(ms > 10.0 for _, ms in late),
+    return {"probe_events": late, "probe_stalls_10ms": sum(ms > 10.0 for _, ms in late),
             "probe_stalls_5ms": sum(ms > 5.0 for _, ms in late),
             "probe_max_ms": max((ms for _, ms in late), default=0.0),
             "probe": f"stall probe {data['scheduling']}, {data['wakeups']} wake-ups"}
@@ -356,8 +356,8 @@ def analyse(mon: Monitor, w0_ns: int, w1_ns: int, period_ns: int) -> dict:
         late = (off - baseline) * 1e-6
         # the earliest publish can be up to half a period before its due instant (the node takes a
         # step at the tick nearest to it), so "late by more than one period" is > 1.5 periods here
-        res["late_n"] = int(np.sum(late > 1.5 * period_ns * 1e-6))
         sel = late > 1.5 * period_ns * 1e-6
+        res["late_n"] = int(sel.sum())
         res["late_events"] = list(zip(js[sel, 1].tolist(), late[sel].tolist()))    # (publish ns, late ms)
         res["late_p50_ms"], res["late_p99_ms"] = np.percentile(late, [50, 99])
         res["late_max_ms"] = float(late.max())

@@ -7,7 +7,7 @@ a ready thread of that priority (hypervisor steal, kernel work, a higher-priorit
 task) -- not the node's code. On SIGINT/SIGTERM it prints one JSON line:
 ``{"wakeups": n, "late": [[t_monotonic_s, lateness_ms], ...], "scheduling": "..."}``.
 
-    python bench/stall_probe.py --priority 10 --cpu 0
+    python bench/stall_probe.py --priority 10      # until SIGINT (bench_node.py starts and stops it)
 """
 import argparse
 import json
