@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Scaling with the float count: step time, real-time factor, memory, cost of memory effects.
 
-For 1, 2, 5, 10, 20 floats and the convolution and state-space radiation
-(plus a constant-coefficient, no-memory baseline) it times headless batch
+For 1, 2, 5, 10, 20 floats and the convolution (direct sum, and partitioned
+with the automatic block length) and state-space radiation (plus a
+constant-coefficient, no-memory baseline) it times headless batch
 runs at dt = 0.01 s (min of ``--repeats``, pinned to one core) and prints a
 table: step time, real-time factor, radiation arrays (bytes), peak RSS, the
 ratio of the step time to the no-memory run (issue 7 targets: <= 1.2
@@ -52,7 +53,7 @@ def _cached_radiation(model):
     """WecModel.make_radiation, memoised per database and radiation settings (benchmark only)."""
     rc = model.config.radiation
     key = (id(model.db), model.dt_s, rc.method, rc.kernel_duration_s, rc.state_space_max_order,
-           rc.state_space_tolerance)
+           rc.state_space_tolerance, rc.convolution_block_lags)
     if key not in _REALISATIONS:
         _REALISATIONS[key] = _make_radiation(model)
     rad = _REALISATIONS[key]
@@ -106,13 +107,13 @@ def main(argv=None) -> int:
             print(f"{n:>6} {label:<10}{kernel:<6}{'none (const)':<13}{0:>6}{0:>7.1f}{step0:>10.1f}"
                   f"{args.duration / t_nomem:>8.0f}{0:>9.1f}{0:>6.0f}%{1.0:>10.2f}{0:>8.1f}"
                   f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
-            for method in ("convolution", "state_space"):
-                cfg = base.with_overrides(radiation={"method": method})
-                if method not in fit_s:
+            for method, block_lags in (("convolution", 0), ("convolution", "auto"), ("state_space", "auto")):
+                cfg = base.with_overrides(radiation={"method": method, "convolution_block_lags": block_lags})
+                if (method, block_lags) not in fit_s:
                     t0 = time.perf_counter()
                     from wec_twin.simulation import Twin
                     Twin(cfg, db)
-                    fit_s[method] = time.perf_counter() - t0
+                    fit_s[method, block_lags] = time.perf_counter() - t0
                 wall, ts, twin = time_batch(cfg, db, args.duration, args.repeats)
                 rad = twin.radiation
                 assert twin.integrator.step_kernel == kernel and rad.step_kernel == kernel
@@ -120,7 +121,9 @@ def main(argv=None) -> int:
                 t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
                 step = wall / steps * 1e6
                 order = rad.order if hasattr(rad, "order") else rad.n_lags
-                print(f"{n:>6} {label:<10}{kernel:<6}{method:<13}{order:>6}{fit_s[method]:>7.1f}{step:>10.1f}"
+                name = {"direct": "conv direct", "partitioned": f"conv L={rad.block_lags}"}.get(
+                    getattr(rad, "algorithm", None), method)
+                print(f"{n:>6} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[method, block_lags]:>7.1f}{step:>10.1f}"
                       f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / t_nomem:>10.2f}"
                       f"{radiation_bytes(rad) / 1e6:>8.2f}"
                       f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)

@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from wec_twin.config import load_config, parse_config          # noqa: E402
 from wec_twin.hydro_database import HydroDatabase, load_netcdf  # noqa: E402
+from wec_twin.radiation import ConstantRadiation                # noqa: E402
 from wec_twin.simulation import Twin, run_batch                  # noqa: E402
 from wec_twin.waves import wavenumber                            # noqa: E402
 
@@ -49,24 +50,9 @@ def load_avg() -> str:
         return "load average n/a"
 
 
-class NoMemoryRadiation:
+def NoMemoryRadiation(db, omega_ref_rad_s: float = 1.0):
     """Constant-coefficient radiation (no memory): D = B(omega_ref), history force zero."""
-
-    def __init__(self, db, omega_ref_rad_s: float = 1.0):
-        i = int(np.argmin(np.abs(db.omega_rad_s - omega_ref_rad_s)))
-        self.n_dof = db.n_dof
-        self.instantaneous_damping = np.ascontiguousarray(db.radiation_damping[i].T)
-        self._zero = np.zeros(self.n_dof)
-        self.active_dofs = np.arange(self.n_dof)
-
-    def reset(self):
-        pass
-
-    def push(self, u_dot):
-        pass
-
-    def history_force(self):
-        return self._zero
+    return ConstantRadiation(db.omega_rad_s, db.radiation_damping, omega_ref_rad_s)
 
 
 def use_radiation(twin, radiation):

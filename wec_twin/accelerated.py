@@ -30,9 +30,19 @@ What is compiled
   the two velocity evaluations (projection, ``M^-1 Q``, constraint solve) and the
   residuals. The general path (:meth:`step_general`) stays numpy.
 * :func:`convolution_push_kernel`: ring-buffer push of the newest velocity and
-  the history force for the next step (one BLAS matrix-vector product).
+  the history force for the next step (the direct sum, or the head of the
+  partitioned convolution plus its current tail row; the block update with
+  FFTs runs in numpy once per block).
 * :func:`state_space_push_kernel`: the modal recursion ``x <- lambda (x + dt u)``
   and the history force ``-Re(C x)`` for the next step.
+* Fused steps :func:`fused_convolution_step`, :func:`fused_state_space_step`,
+  :func:`fused_constant_step`: the fast step followed by the radiation's push of
+  the new velocity, in one call (:meth:`AugmentedNewmark.advance` uses them
+  through the radiation's ``compiled_step``). A step of a one-float twin costs
+  ~3.5 us of which the dispatch of a compiled call is ~0.3 us plus ~45 ns per
+  array argument: separate calls for the radiation cost more than its
+  arithmetic. Each object therefore keeps its arrays as views of one packed
+  buffer (:func:`packed_arrays`), so a kernel takes a few arguments.
 
 The radiation kernels evaluate the history force when the history changes
 (``push``/``reset``) and ``history_force()`` returns it: the force depends on
@@ -101,12 +111,40 @@ def set_kernel(twin, kernel: str) -> str:
     return twin.integrator.step_kernel
 
 
+def packed_arrays(dtype=np.float64, **shapes):
+    """One flat array holding several arrays, and a dict of named views into it (in order).
+
+    The compiled kernels take such a buffer instead of one argument per array:
+    numba's dispatcher costs ~45 ns per array argument, which for a step of a few
+    microseconds is the difference between fusing the radiation into the
+    integrator's call or not. The objects keep the views and use them as
+    ordinary arrays (the numpy reference path reads and writes the same memory).
+    """
+    sizes = [int(np.prod(shape)) for shape in shapes.values()]
+    flat = np.zeros(sum(sizes), dtype)
+    views, offset = {}, 0
+    for (name, shape), size in zip(shapes.items(), sizes):
+        views[name] = flat[offset:offset + size].reshape(shape)
+        offset += size
+    return flat, views
+
+
+def integrator_layout(n: int) -> dict:
+    """Shapes of the integrator's packed constants and scratch (the order :func:`_unpack_step` reads)."""
+    nb, nc = n // 3, 2 * (n // 3)
+    return dict(mats=(4, n, n), minv_stiffness_rest=(n,), geom=(6, nb), work=(5, max(n, 2 * nc)),
+                minv_jt=(n, nc), chol=(nc, nc), sign=(n,))
+
+
 # ---------------------------------------------------------------------------------------
 # kernels (defined only when numba is importable)
 # ---------------------------------------------------------------------------------------
 fast_step_kernel = None
 convolution_push_kernel = None
 state_space_push_kernel = None
+fused_constant_step = None
+fused_convolution_step = None
+fused_state_space_step = None
 
 if _numba is not None:
     _jit = _numba.njit(cache=True, nogil=True)
@@ -152,8 +190,8 @@ if _numba is not None:
             minv_q[i] -= acc
 
     @_jit
-    def fast_step_kernel(dt, mats, minv_stiffness_rest, geom, q, qd, qdd, excitation, memory,
-                         q_new, qd_new, qdd_new, lam_new, work, minv_jt, chol):
+    def _fast_step(dt, mats, minv_stiffness_rest, geom, q, qd, qdd, excitation, memory,
+                   q_new, qd_new, qdd_new, lam_new, work, minv_jt, chol):
         """One fast step; returns (status, position residual m, velocity residual m/s).
 
         ``mats`` (4, n, n): M^-1, M^-1 S, M^-1 K, M^-1 D; ``geom`` (6, n_b): body-point
@@ -259,51 +297,122 @@ if _numba is not None:
         return 0, pos, vel
 
     @_jit
-    def convolution_push_kernel(buffer_flat, pos, n_lags, u_dot, active_dofs, history_matrix,
-                                active_velocity, active_force, force):
-        """Ring-buffer push of u_dot (active DOFs) and the history force for the next step.
+    def _unpack_step(pack, n):
+        """Views of the integrator's packed buffer (layout of :func:`integrator_layout`)."""
+        nb = n // 3
+        nc = 2 * nb
+        w = max(n, 2 * nc)
+        o = 0
+        mats = pack[o:o + 4 * n * n].reshape((4, n, n))
+        o += 4 * n * n
+        rest = pack[o:o + n]
+        o += n
+        geom = pack[o:o + 6 * nb].reshape((6, nb))
+        o += 6 * nb
+        work = pack[o:o + 5 * w].reshape((5, w))
+        o += 5 * w
+        minv_jt = pack[o:o + n * nc].reshape((n, nc))
+        o += n * nc
+        chol = pack[o:o + nc * nc].reshape((nc, nc))
+        o += nc * nc
+        sign = pack[o:o + n]
+        return mats, rest, geom, work, minv_jt, chol, sign
 
-        ``buffer_flat`` is the (2 n_lags, n_active) ring buffer flattened; returns the new
-        write position. ``force[active] = -history_matrix @ window`` (inactive entries untouched).
+    @_jit
+    def fast_step_kernel(dt, pack, q, qd, qdd, excitation, memory, q_new, qd_new, qdd_new, lam_new):
+        """One fast step with the packed integrator buffer; returns (status, position residual m,
+        velocity residual m/s). ``pack``: :func:`integrator_layout` (M^-1, M^-1 S, M^-1 K, M^-1 D;
+        M^-1 K q_rest; body-point offsets x, z, hinge x, z and r_x, r_z work rows; scratch;
+        the BEM sign vector). status 1: the Schur complement is not positive definite
+        (nothing in the outputs is valid).
         """
+        mats, rest, geom, work, minv_jt, chol, _ = _unpack_step(pack, q.size)
+        return _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new, qd_new, qdd_new,
+                          lam_new, work, minv_jt, chol)
+
+    @_jit
+    def _unpack_convolution(pack, n_active, n_dof, ring_lags, head_lags):
+        o = 0
+        buffer_flat = pack[o:o + 2 * ring_lags * n_active]
+        o += 2 * ring_lags * n_active
+        head_matrix = pack[o:o + n_active * head_lags * n_active].reshape((n_active, head_lags * n_active))
+        o += n_active * head_lags * n_active
+        tail_size = pack.size - o - 2 * n_active - n_dof
+        tail = pack[o:o + tail_size].reshape((tail_size // n_active, n_active))
+        o += tail_size
+        active_velocity = pack[o:o + n_active]
+        o += n_active
+        active_force = pack[o:o + n_active]
+        o += n_active
+        force = pack[o:o + n_dof]
+        return buffer_flat, head_matrix, tail, active_velocity, active_force, force
+
+    @_jit
+    def _convolution_push(u_dot, pack, ints):
+        """Ring-buffer push of u_dot (active DOFs), then the history force for the next step.
+
+        ``ints``: write position, velocities pushed since the reset (both updated here),
+        ring_lags, head_lags, block_lags, then the active DOFs. ``force[active] =
+        -(head_matrix @ newest head_lags velocities + tail[row])`` with row = pushed mod
+        block_lags; the head part is left in ``active_force``. Returns True when this push
+        begins a block (the caller then computes the block's tail and adds its row 0).
+        """
+        pos = ints[0] + 1
+        count = ints[1] + 1
+        ring_lags = ints[2]
+        head_lags = ints[3]
+        block_lags = ints[4]
+        active_dofs = ints[5:]
         na = active_dofs.size
-        pos += 1
-        if pos == n_lags:
+        buffer_flat, head_matrix, tail, active_velocity, active_force, force = _unpack_convolution(
+            pack, na, u_dot.size, ring_lags, head_lags)
+        if pos == ring_lags:
             pos = 0
         for a in range(na):
             v = u_dot[active_dofs[a]]
             active_velocity[a] = v
             buffer_flat[pos * na + a] = v
-            buffer_flat[(pos + n_lags) * na + a] = v
-        start = (pos + 1) * na
-        window = buffer_flat[start:start + n_lags * na]
-        np.dot(history_matrix, window, active_force)
+            buffer_flat[(pos + ring_lags) * na + a] = v
+        start = (pos + 1 + ring_lags - head_lags) * na
+        window = buffer_flat[start:start + head_lags * na]
+        np.dot(head_matrix, window, active_force)
+        row = count % block_lags if block_lags > 0 else 0
         for a in range(na):
-            force[active_dofs[a]] = -active_force[a]
-        return pos
+            force[active_dofs[a]] = -(active_force[a] + tail[row, a])
+        ints[0] = pos
+        ints[1] = count
+        return block_lags > 0 and row == 0
 
     @_jit
-    def convolution_history_kernel(buffer_flat, pos, n_lags, active_dofs, history_matrix, active_force, force):
-        """The history force of the current ring buffer (after a reset)."""
-        na = active_dofs.size
-        start = (pos + 1) * na
-        window = buffer_flat[start:start + n_lags * na]
-        np.dot(history_matrix, window, active_force)
-        for a in range(na):
-            force[active_dofs[a]] = -active_force[a]
+    def convolution_push_kernel(u_dot, pack, ints):
+        """:class:`wec_twin.radiation.ConvolutionRadiation` push (packed buffers); True at a block start."""
+        return _convolution_push(u_dot, pack, ints)
 
     @_jit
-    def state_space_push_kernel(xr, lam_ri, lam_dt_ri, u_dot, active_dofs, input_of_mode, out_matrix,
-                                active_velocity, active_force, force, update):
+    def _state_space_push(u_dot, pack, ints, n_modes, update):
         """x <- lambda x + lambda dt u_j(m) (if ``update``), then force[active] = out_matrix @ [Re x, Im x].
 
-        ``xr``, ``lam_ri``, ``lam_dt_ri``: complex arrays viewed as interleaved (re, im) float64.
+        ``pack``: x, lambda, lambda dt (complex, as interleaved re, im), the output
+        matrix (n_active, 2 n_modes), active velocity, active force, force (n_dof);
+        ``ints``: active DOFs, then the input (active index) of each mode.
         """
-        na = active_dofs.size
+        m2 = 2 * n_modes
+        na = ints.size - n_modes
+        active_dofs = ints[:na]
+        input_of_mode = ints[na:]
+        xr = pack[0:m2]
+        lam_ri = pack[m2:2 * m2]
+        lam_dt_ri = pack[2 * m2:3 * m2]
+        o = 3 * m2
+        out_matrix = pack[o:o + na * m2].reshape((na, m2))
+        o += na * m2
+        active_velocity = pack[o:o + na]
+        active_force = pack[o + na:o + 2 * na]
+        force = pack[o + 2 * na:]
         if update:
             for a in range(na):
                 active_velocity[a] = u_dot[active_dofs[a]]
-            for m in range(input_of_mode.size):
+            for m in range(n_modes):
                 u = active_velocity[input_of_mode[m]]
                 xre = xr[2 * m]
                 xim = xr[2 * m + 1]
@@ -314,3 +423,57 @@ if _numba is not None:
         np.dot(out_matrix, xr, active_force)
         for a in range(na):
             force[active_dofs[a]] = active_force[a]
+
+    @_jit
+    def state_space_push_kernel(u_dot, pack, ints, n_modes, update):
+        """:class:`wec_twin.state_space.StateSpaceRadiation` push (packed buffer)."""
+        _state_space_push(u_dot, pack, ints, n_modes, update)
+
+    @_jit
+    def _bem_velocity(sign, qd, out):
+        for i in range(qd.size):
+            out[i] = sign[i] * qd[i]
+        return out
+
+    @_jit
+    def fused_constant_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new, memory):
+        """:func:`fast_step_kernel` with a constant memory force (the no-memory baseline)."""
+        mats, rest, geom, work, minv_jt, chol, _ = _unpack_step(pack, q.size)
+        return _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new, qd_new, qdd_new,
+                          lam_new, work, minv_jt, chol)
+
+    @_jit
+    def fused_convolution_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new,
+                               rad_pack, rad_ints):
+        """The fast step with the convolution's history force, then its push of the new velocity.
+
+        Returns (status, position residual, velocity residual, block start); on status 1
+        nothing is pushed.
+        """
+        n = q.size
+        mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
+        memory = rad_pack[rad_pack.size - n:]
+        status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new,
+                                              qd_new, qdd_new, lam_new, work, minv_jt, chol)
+        if status:
+            return status, pos_res, vel_res, False
+        u = _bem_velocity(sign, qd_new, work[3, :n])
+        return status, pos_res, vel_res, _convolution_push(u, rad_pack, rad_ints)
+
+    @_jit
+    def fused_state_space_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new,
+                               rad_pack, ints, n_modes):
+        """The fast step with the state-space history force, then its recursion on the new velocity.
+
+        Returns (status, position residual, velocity residual); on status 1 nothing is pushed.
+        """
+        n = q.size
+        mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
+        memory = rad_pack[rad_pack.size - n:]
+        status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new,
+                                              qd_new, qdd_new, lam_new, work, minv_jt, chol)
+        if status:
+            return status, pos_res, vel_res
+        u = _bem_velocity(sign, qd_new, work[3, :n])
+        _state_space_push(u, rad_pack, ints, n_modes, True)
+        return status, pos_res, vel_res

@@ -57,7 +57,7 @@ class RadiationConfig:
     kernel_duration_s: float
     state_space_max_order: int
     state_space_tolerance: float
-
+    convolution_block_lags: int | None = None   # None: auto; 0: direct sum; L: partitioned with blocks of L
 
 @dataclass(frozen=True)
 class ExcitationConfig:
@@ -258,7 +258,11 @@ def parse_config(data, path=None) -> TwinConfig:
         db_path = (base / db_path).resolve()
 
     rad_r = top.sub("radiation", default={})
-    rad_r.check_known(("method", "kernel_duration_s", "state_space_max_order", "state_space_tolerance"))
+    rad_r.check_known(("method", "kernel_duration_s", "state_space_max_order", "state_space_tolerance",
+                       "convolution_block_lags"))
+    block_lags = rad_r.data.get("convolution_block_lags", "auto")
+    if block_lags != "auto":
+        block_lags = int(rad_r.number("convolution_block_lags", low=0, high=100000, integer=True))
     radiation = RadiationConfig(
         method=rad_r.string("method", default="convolution", choices=_RADIATION_METHODS),
         kernel_duration_s=rad_r.number("kernel_duration_s", default=30.0, low=0.5, high=600.0),
@@ -266,6 +270,7 @@ def parse_config(data, path=None) -> TwinConfig:
                                                integer=True)),
         state_space_tolerance=rad_r.number("state_space_tolerance", default=0.02, low=0, low_open=True,
                                            high=1.0),
+        convolution_block_lags=None if block_lags == "auto" else block_lags,
     )
     exc_r = top.sub("excitation", default={})
     exc_r.check_known(("impulse_response_half_width_s",))

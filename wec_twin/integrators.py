@@ -124,13 +124,15 @@ class AugmentedNewmark:
         self._residual = np.zeros(mb.n_constraints)
         self._hinge_xz = np.ravel(np.column_stack([self._hinge_x, self._hinge_z]))
         # compiled kernel: constant geometry (+ r_x, r_z work rows) and scratch arrays, allocated once
-        nc = mb.n_constraints
-        self._k_geom = np.zeros((6, n_b))
+        # compiled kernel: one packed buffer (accelerated.integrator_layout) of the constant matrices,
+        # the geometry (+ r_x, r_z work rows), the scratch arrays and the BEM sign vector, allocated once
+        self._k_pack, views = accelerated.packed_arrays(**accelerated.integrator_layout(n))
+        self._k_mats = views["mats"]
+        self._k_rest = views["minv_stiffness_rest"]
+        self._k_geom = views["geom"]
         self._k_geom[0], self._k_geom[1] = self._offset_x, self._offset_z
         self._k_geom[2], self._k_geom[3] = self._hinge_x, self._hinge_z
-        self._k_work = np.zeros((5, max(n, 2 * nc)))
-        self._k_minv_jt = np.zeros((n, nc))
-        self._k_chol = np.zeros((nc, nc))
+        views["sign"][:] = model.sign
         self.refresh_damping()
 
     def refresh_damping(self) -> None:
@@ -151,8 +153,8 @@ class AugmentedNewmark:
         self._minv_stiffness = np.ascontiguousarray(minv @ self._stiffness_q)
         self._minv_sign = np.ascontiguousarray(minv * s[None, :])
         self._minv_stiffness_rest = self._minv_stiffness @ self.model.q_rest
-        self._k_mats = np.ascontiguousarray(np.stack([minv, self._minv_sign, self._minv_stiffness,
-                                                      self._minv_damping]))
+        self._k_mats[:] = np.stack([minv, self._minv_sign, self._minv_stiffness, self._minv_damping])
+        self._k_rest[:] = self._minv_stiffness_rest
         self._pto_version = self.model.pto.version
 
     def _kinematics(self, q):
@@ -276,9 +278,12 @@ class AugmentedNewmark:
         mem = np.zeros(self.model.n_coords) if memory_bem is None else memory_bem
         self.qdd, self.lam = self.accelerations(self.q, self.qd, excitation_bem, mem)
 
-    def _fast_step_compiled(self, excitation_next_bem, memory_next_bem) -> StepInfo:
+    def _fast_step_compiled(self, excitation_next_bem, memory_next_bem=None, radiation=None) -> StepInfo:
         """:meth:`_fast_step` as one numba call (:func:`wec_twin.accelerated.fast_step_kernel`).
 
+        With ``radiation`` (an object with ``compiled_step``, whose kernel is numba) the
+        radiation's push of the new velocity is fused into the same call and its
+        history force is the memory force (``memory_next_bem`` is not used).
         Same equations, same outputs: new arrays ``q, qd, qdd, lam`` each step
         (callers may hold views of the previous ones), the scratch arrays are
         allocated once.
@@ -288,10 +293,14 @@ class AugmentedNewmark:
         n = self.q.size
         q_new, qd_new, qdd_new = np.empty(n), np.empty(n), np.empty(n)
         lam_new = np.empty(self.lam.size)
-        status, pos_res, vel_res = accelerated.fast_step_kernel(
-            self.dt_s, self._k_mats, self._minv_stiffness_rest, self._k_geom, self.q, self.qd, self.qdd,
-            excitation_next_bem, memory_next_bem, q_new, qd_new, qdd_new, lam_new, self._k_work,
-            self._k_minv_jt, self._k_chol)
+        if radiation is None:
+            status, pos_res, vel_res = accelerated.fast_step_kernel(
+                self.dt_s, self._k_pack, self.q, self.qd, self.qdd, excitation_next_bem, memory_next_bem,
+                q_new, qd_new, qdd_new, lam_new)
+        else:
+            status, pos_res, vel_res = radiation.compiled_step(
+                (self.dt_s, self._k_pack, self.q, self.qd, self.qdd, excitation_next_bem, q_new, qd_new,
+                 qdd_new, lam_new))
         if status:
             raise np.linalg.LinAlgError("constraint Schur complement is not positive definite")
         self.q, self.qd, self.qdd, self.lam = q_new, qd_new, qdd_new, lam_new
@@ -305,6 +314,21 @@ class AugmentedNewmark:
                 return self._fast_step_compiled(excitation_next_bem, memory_next_bem)
             return self._fast_step(excitation_next_bem, memory_next_bem)
         return self.step_general(excitation_next_bem, memory_next_bem)
+
+    def advance(self, excitation_next_bem, radiation) -> StepInfo:
+        """One step with ``radiation`` supplying the memory force, then told the new BEM velocity.
+
+        ``radiation`` is any object of the radiation interface (``history_force()``,
+        ``push(u_dot)``). When the fast path and both kernels are numba and the
+        radiation has ``compiled_step``, this is one compiled call (the step and the
+        push fused); otherwise :meth:`step` then ``radiation.push``. Same results.
+        """
+        if self.fast and self._kernel == "numba" and getattr(radiation, "step_kernel", None) == "numba" \
+                and hasattr(radiation, "compiled_step"):
+            return self._fast_step_compiled(excitation_next_bem, radiation=radiation)
+        info = self.step(excitation_next_bem, radiation.history_force())
+        radiation.push(self.model.bem_velocity(self.qd))
+        return info
 
     def step_general(self, excitation_next_bem, memory_next_bem) -> StepInfo:
         """The step for any joint layout (general coordinate partition and Newton-Raphson)."""

@@ -118,9 +118,16 @@ class WecModel:
                 self.db.omega_rad_s, self.db.radiation_damping, self.dt_s, rc.kernel_duration_s,
                 rc.state_space_max_order, rc.state_space_tolerance)
             return realisation
-        self.radiation_note = f"convolution over {rc.kernel_duration_s:g} s"
-        return ConvolutionRadiation(self.db.omega_rad_s, self.db.radiation_damping, self.dt_s,
-                                    rc.kernel_duration_s)
+        try:
+            conv = ConvolutionRadiation(self.db.omega_rad_s, self.db.radiation_damping, self.dt_s,
+                                        rc.kernel_duration_s, block_lags=rc.convolution_block_lags)
+        except ValueError as exc:
+            raise ConfigError(f"'radiation.convolution_block_lags': {exc}"
+                              + (f" in {self.config.path}" if self.config.path else "")) from None
+        self.radiation_note = (f"convolution over {rc.kernel_duration_s:g} s, "
+                               + (f"partitioned in blocks of {conv.block_lags} steps" if conv.block_lags
+                                  else "direct sum"))
+        return conv
 
     # ---- kinematics helpers ------------------------------------------------
     def bem_displacement(self, q) -> np.ndarray:

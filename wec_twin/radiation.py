@@ -93,8 +93,33 @@ def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
     return (2.0 / np.pi) * out
 
 
+def auto_block_lags(n_lags: int, n_active: int) -> int:
+    """Block length L of the partitioned convolution for ``n_lags`` lags over ``n_active`` DOFs (0 = direct).
+
+    Cost model per step (measured on the development machine, see
+    ``docs/performance.md``): the direct sum costs ``n_active^2 n_lags``
+    multiply-adds; the partitioned one ``n_active^2 (L - 1)`` for the head plus,
+    once per block of L steps, ``n_active^2 n_lags`` complex multiply-adds of the
+    frequency-domain delay line, 2 n_active FFTs of length 2L and a fixed Python
+    overhead. L is the power of two (16..1024, at most n_lags / 4) that minimises
+    it; 0 when the direct sum is as cheap.
+    """
+    mac_us = 0.2e-3                      # one multiply-add of the head (compiled BLAS dgemv)
+    cmac_us = 0.5e-3                     # one complex multiply-add of the delay line (numpy matmul)
+    block_us = 20.0 + 0.5 * n_active     # the FFTs and numpy call overhead of a block update
+    pairs = n_active * n_active
+    best, best_cost = 0, pairs * n_lags * mac_us
+    length = 16
+    while length <= min(1024, n_lags // 4):
+        cost = pairs * (length - 1) * mac_us + (pairs * n_lags * cmac_us + block_us) / length
+        if cost < 0.8 * best_cost:
+            best, best_cost = length, cost
+        length *= 2
+    return best
+
+
 class ConvolutionRadiation:
-    """Direct convolution of the memory kernels over a ring buffer of past velocities.
+    """The convolution of the memory kernels with the stored past velocities, over all DOF pairs.
 
     Works in the BEM DOF space (``n_dof`` = 3 per body). Only DOFs with a
     non-negligible kernel take part in the products (``active_dofs``); e.g.
@@ -105,15 +130,30 @@ class ConvolutionRadiation:
     the next step due to stored velocities (N), and the total memory force at
     the next step is ``history_force() - instantaneous_damping @ u_dot_next``.
 
+    Algorithms (the same sum, :attr:`block_lags`):
+
+    * **direct** (``block_lags = 0``): every step, one matrix-vector product of
+      the weighted kernels of all lags and DOF pairs with a ring buffer of the
+      last ``n_lags`` velocities, ``n_active^2 n_lags`` multiply-adds.
+    * **partitioned** (``block_lags = L > 0``, uniformly partitioned overlap-save):
+      lags 1..L-1 (the *head*) are summed directly every step; lags p L .. p L + L - 1
+      (partitions p = 1..P) act on velocities at least L steps old, so their
+      contribution to the next L steps is computed once per block, at the block's
+      first step, as a product in the frequency domain (FFTs of length 2L of the
+      last 2L velocities, a delay line of the last P input spectra). This is
+      exact (equal to the direct sum to rounding, ``test/test_radiation_partitioned.py``)
+      and costs ~``n_active^2 (L + 4 n_lags / L)`` flops per step instead of
+      ``2 n_active^2 n_lags``. The block update is a burst of work every L steps.
+
     :attr:`step_kernel` ('numpy' reference or 'numba', default from ``WEC_TWIN_KERNEL``,
     see :mod:`wec_twin.accelerated`): with numba, ``push`` is one compiled call
     that also evaluates the history force for the next step, and
     ``history_force()`` returns it (the same value: it depends on the stored
-    velocities only).
+    velocities only); :meth:`compiled_step` fuses it with the integrator's step.
     """
 
     def __init__(self, omega_rad_s, radiation_damping, dt_s: float, kernel_duration_s: float,
-                 activity_threshold: float = 1e-10):
+                 activity_threshold: float = 1e-10, block_lags: int | None = None):
         self.dt_s = float(dt_s)
         self.n_dof = radiation_damping.shape[1]
         n_lags = max(2, int(round(kernel_duration_s / dt_s)))    # lags 1..n_lags
@@ -135,18 +175,64 @@ class ConvolutionRadiation:
         # instantaneous part, oriented [infl, rad] so that F = -D0 @ u_dot
         self.instantaneous_damping = np.zeros((self.n_dof, self.n_dof))
         self.instantaneous_damping[np.ix_(self.active_dofs, self.active_dofs)] = wa[0].T
-        # history matrix: window slot s (0 = oldest) holds u_dot_{n-L+1+s} -> lag k = L - s
         self.n_lags = n_lags
-        lag_of_slot = n_lags - np.arange(n_lags)
-        self._history_matrix = np.ascontiguousarray(
-            wa[lag_of_slot].transpose(2, 0, 1).reshape(na, n_lags * na))       # [infl, (slot, rad)]
-        self._buffer = np.zeros((2 * n_lags, na))
-        self._pos = n_lags - 1
-        self._active_velocity = np.zeros(na)
-        self._active_force = np.zeros(na)
-        self._force = np.zeros(self.n_dof)
-        self._buffer_flat = self._buffer.reshape(-1)             # a view: the compiled kernel's buffer
+        if block_lags is None:
+            block_lags = auto_block_lags(n_lags, na)
+        block_lags = int(block_lags)
+        if block_lags < 0 or (block_lags and not 2 <= block_lags <= n_lags // 2):
+            raise ValueError(f"block_lags must be 0 (direct) or 2..n_lags/2 = {n_lags // 2}, got {block_lags}")
+        self.block_lags = block_lags
+        self.algorithm = "partitioned" if block_lags else "direct"
+        # ring buffer of the last ``ring_lags`` velocities (doubled: the window is always contiguous);
+        # the head sums the newest ``head_lags`` of them with lags head_lags..1
+        self.ring_lags = 2 * block_lags if block_lags else n_lags
+        self.head_lags = block_lags - 1 if block_lags else n_lags
+        lag_of_slot = self.head_lags - np.arange(self.head_lags)          # head slot s (0 = oldest) -> lag
+        n_tail_rows = max(block_lags, 1)
+        # one float buffer for everything the compiled push reads and writes (a few kernel arguments)
+        self._pack_f, views = accelerated.packed_arrays(
+            buffer=(2 * self.ring_lags, na), head_matrix=(na, self.head_lags * na), tail=(n_tail_rows, na),
+            active_velocity=(na,), active_force=(na,), force=(self.n_dof,))
+        self._buffer = views["buffer"]
+        self._head_matrix = views["head_matrix"]                            # [infl, (slot, rad)]
+        self._head_matrix[:] = wa[lag_of_slot].transpose(2, 0, 1).reshape(na, self.head_lags * na)
+        self._tail = views["tail"]                                          # tail force of this block [r, infl]
+        self._active_velocity = views["active_velocity"]
+        self._active_force = views["active_force"]                          # head force (kernel) [infl]
+        self._force = views["force"]
+        # integer state and layout for the compiled push: write position, velocities pushed since the
+        # last reset, ring_lags, head_lags, block_lags, then the active DOFs (the kernel updates 0 and 1)
+        self._pack_i = np.concatenate([[self.ring_lags - 1, 0, self.ring_lags, self.head_lags, block_lags],
+                                       self.active_dofs]).astype(np.int64)
+        if block_lags:
+            length = block_lags
+            n_parts = n_lags // length                                      # p = 1..P: lags p L .. p L + L - 1
+            self.n_partitions = n_parts
+            seg = np.zeros((n_parts, 2 * length, na, na))
+            for p in range(1, n_parts + 1):
+                lags = wa[p * length:min(p * length + length, n_lags + 1)]
+                seg[p - 1, :len(lags)] = lags
+            spectra = np.fft.rfft(seg, axis=1)[::-1]                        # [w, f, rad, infl], w = P - p
+            # batched matmul layout [f, infl, (w, rad)]: w = 0 pairs with the oldest input spectrum
+            self._tail_spectra = np.ascontiguousarray(
+                spectra.transpose(1, 3, 0, 2).reshape(length + 1, na, n_parts * na))
+            # delay line of input spectra X_j (rfft of velocities (j-1) L .. j L + L - 1), doubled like the
+            # ring buffer so that the last P of them, oldest first, are one slice: X_j at slots j mod P, + P
+            self._delay_line = np.zeros((length + 1, 2 * n_parts, na), complex)
+            self._tail_spectrum = np.zeros((length + 1, na, 1), complex)
+        else:
+            self.n_partitions = 0
         self.step_kernel = accelerated.default_kernel()
+
+    @property
+    def _pos(self) -> int:
+        """Ring-buffer slot of the newest velocity."""
+        return int(self._pack_i[0])
+
+    @property
+    def _count(self) -> int:
+        """Velocities pushed since the last reset."""
+        return int(self._pack_i[1])
 
     @property
     def step_kernel(self) -> str:
@@ -157,31 +243,68 @@ class ConvolutionRadiation:
     def step_kernel(self, value) -> None:
         self._kernel = accelerated.resolve_kernel(value, "ConvolutionRadiation.step_kernel")
         if self._kernel == "numba":
-            self._refresh_history_force()
+            self._evaluate_history_force()
 
-    def _refresh_history_force(self) -> None:
-        accelerated.convolution_history_kernel(self._buffer_flat, self._pos, self.n_lags, self.active_dofs,
-                                               self._history_matrix, self._active_force, self._force)
+    def _window(self) -> np.ndarray:
+        """The last ``ring_lags`` velocities, oldest first (ring_lags, n_active): a view."""
+        return self._buffer[self._pos + 1:self._pos + 1 + self.ring_lags]
+
+    def _evaluate_history_force(self) -> None:
+        head = self._window()[self.ring_lags - self.head_lags:].reshape(-1)
+        np.dot(self._head_matrix, head, out=self._active_force)
+        row = self._count % self.block_lags if self.block_lags else 0
+        self._force[self.active_dofs] = -(self._active_force + self._tail[row])
+
+    def _update_tail(self) -> None:
+        """At a block's first step: the partitions' force for the block's L steps (overlap-save)."""
+        length, n_parts = self.block_lags, self.n_partitions
+        newest = (self._count // length - 1) % n_parts             # block b: its newest input X_{b-1}
+        spectrum = np.fft.rfft(self._window()[-2 * length:], axis=0)
+        self._delay_line[:, newest] = spectrum
+        self._delay_line[:, newest + n_parts] = spectrum
+        inputs = self._delay_line[:, newest + 1:newest + 1 + n_parts].reshape(length + 1, -1, 1)
+        np.matmul(self._tail_spectra, inputs, out=self._tail_spectrum)        # [f, infl, 1]
+        self._tail[:] = np.fft.irfft(self._tail_spectrum[:, :, 0], n=2 * length, axis=0)[length:]
+
+    def _start_block(self) -> None:
+        """After the compiled push that began a block: its tail, added to the force of its first step."""
+        self._update_tail()
+        self._force[self.active_dofs] = -(self._active_force + self._tail[0])
 
     def reset(self) -> None:
         self._buffer[:] = 0.0
-        self._pos = self.n_lags - 1
+        self._tail[:] = 0.0
+        if self.block_lags:
+            self._delay_line[:] = 0.0
+        self._pack_i[0] = self.ring_lags - 1
+        self._pack_i[1] = 0
         if self._kernel == "numba":
-            self._refresh_history_force()
+            self._evaluate_history_force()
 
     def push(self, u_dot) -> None:
         """Append the newest velocity (n_dof,) in the BEM DOFs (m/s, rad/s)."""
         if self._kernel == "numba":
-            self._pos = accelerated.convolution_push_kernel(
-                self._buffer_flat, self._pos, self.n_lags, u_dot, self.active_dofs, self._history_matrix,
-                self._active_velocity, self._active_force, self._force)
+            if accelerated.convolution_push_kernel(u_dot, self._pack_f, self._pack_i):
+                self._start_block()
             return
-        self._pos += 1
-        if self._pos == self.n_lags:
-            self._pos = 0
+        pos = self._pos + 1
+        if pos == self.ring_lags:
+            pos = 0
         np.take(u_dot, self.active_dofs, out=self._active_velocity)
-        self._buffer[self._pos] = self._active_velocity
-        self._buffer[self._pos + self.n_lags] = self._active_velocity
+        self._buffer[pos] = self._active_velocity
+        self._buffer[pos + self.ring_lags] = self._active_velocity
+        self._pack_i[0] = pos
+        self._pack_i[1] += 1
+        if self.block_lags and self._count % self.block_lags == 0:
+            self._update_tail()
+
+    def compiled_step(self, step_args):
+        """The integrator's compiled step fused with :meth:`push` (one call; see :mod:`wec_twin.accelerated`)."""
+        status, pos_res, vel_res, block_start = accelerated.fused_convolution_step(
+            *step_args, self._pack_f, self._pack_i)
+        if block_start:
+            self._start_block()
+        return status, pos_res, vel_res
 
     def history_force(self) -> np.ndarray:
         """-sum_{k>=1} W_k^T u_dot_{n+1-k} (n_dof,), N: memory force at the next step from stored velocities.
@@ -189,11 +312,8 @@ class ConvolutionRadiation:
         Returns an internal buffer (overwritten by the next call; with the numba
         kernel by the next ``push``/``reset``).
         """
-        if self._kernel == "numba":
-            return self._force
-        window = self._buffer[self._pos + 1:self._pos + 1 + self.n_lags].reshape(-1)
-        np.dot(self._history_matrix, window, out=self._active_force)
-        self._force[self.active_dofs] = -self._active_force
+        if self._kernel != "numba":
+            self._evaluate_history_force()
         return self._force
 
     def frequency_response(self, omega_rad_s) -> np.ndarray:
@@ -207,6 +327,45 @@ class ConvolutionRadiation:
         phase = np.exp(-1j * np.outer(omega, self.t_s))                     # [w, k]
         z = np.einsum("wk,kji->wij", phase, self._w_kernel)
         return z
+
+
+class ConstantRadiation:
+    """Radiation with constant coefficients and no memory: damping B(omega_ref), no history force.
+
+    Not a model of the floats (the memory effects are the point of Cummins'
+    equation); it is the baseline of the benchmarks' *cost of memory effects*
+    (a run with the same solver and everything else equal). Same interface as
+    :class:`ConvolutionRadiation`.
+    """
+
+    def __init__(self, omega_rad_s, radiation_damping, omega_ref_rad_s: float = 1.0):
+        i = int(np.argmin(np.abs(np.asarray(omega_rad_s) - omega_ref_rad_s)))
+        self.n_dof = radiation_damping.shape[1]
+        self.instantaneous_damping = np.ascontiguousarray(radiation_damping[i].T)
+        self._force = np.zeros(self.n_dof)
+        self.active_dofs = np.arange(self.n_dof)
+        self.step_kernel = accelerated.default_kernel()
+
+    @property
+    def step_kernel(self) -> str:
+        return self._kernel
+
+    @step_kernel.setter
+    def step_kernel(self, value) -> None:
+        self._kernel = accelerated.resolve_kernel(value, "ConstantRadiation.step_kernel")
+
+    def reset(self) -> None:
+        pass
+
+    def push(self, u_dot) -> None:
+        pass
+
+    def history_force(self) -> np.ndarray:
+        return self._force
+
+    def compiled_step(self, step_args):
+        """The integrator's compiled step with a zero memory force."""
+        return accelerated.fused_constant_step(*step_args, self._force)
 
 
 @dataclass

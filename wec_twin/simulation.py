@@ -112,9 +112,7 @@ class Twin:
         else:
             self.elevation_excitation.push(elevation_m)
             f_exc = self.elevation_excitation.force()
-        memory = self.radiation.history_force()
-        info = self.integrator.step(f_exc, memory)
-        self.radiation.push(self.model.bem_velocity(self.integrator.qd))
+        info = self.integrator.advance(f_exc, self.radiation)
         self.step_count += 1
         self.last_step_info = info
         return info

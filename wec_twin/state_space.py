@@ -194,24 +194,30 @@ class StateSpaceRadiation:
         # recursion arrays
         n_modes = len(self.lam)
         self.n_modes = n_modes
-        self._lam = self.lam.copy()
-        self._lam_dt = self.lam * dt
-        self._x = np.zeros(n_modes, complex)
-        self._xr = self._x.view(np.float64)                          # [re0, im0, re1, im1, ...]
-        # -Re(C x) = -(Cr xr - Ci xi): interleaved real matrix, negated once here
-        out_matrix = np.empty((na, 2 * n_modes))
+        # one float buffer for what the compiled recursion reads and writes (see accelerated.packed_arrays):
+        # x, lambda, lambda dt as interleaved (re, im), -Re(C x) = -(Cr xr - Ci xi) as one real matrix
+        # (negated once here), active velocity, active force, force (last: the fused step reads it)
+        self._pack_f, views = accelerated.packed_arrays(
+            x=(2 * n_modes,), lam=(2 * n_modes,), lam_dt=(2 * n_modes,), out_matrix=(na, 2 * n_modes),
+            active_velocity=(na,), active_force=(na,), force=(self.n_dof,))
+        self._xr = views["x"]                                        # [re0, im0, re1, im1, ...]
+        self._x = self._xr.view(complex)
+        self._lam = views["lam"].view(complex)
+        self._lam[:] = self.lam
+        self._lam_dt = views["lam_dt"].view(complex)
+        self._lam_dt[:] = self.lam * dt
+        out_matrix = views["out_matrix"]
         out_matrix[:, 0::2] = -self.residues.real
         out_matrix[:, 1::2] = self.residues.imag
-        self._out_matrix = np.ascontiguousarray(out_matrix)
+        self._out_matrix = out_matrix
+        self._active_velocity = views["active_velocity"]
+        self._active_force = views["active_force"]
+        self._force = views["force"]
+        self._pack_i = np.concatenate([self.active_dofs, self.input_of_mode]).astype(np.int64)
         self._u_modes = np.zeros(n_modes)
         self._input_term = np.zeros(n_modes, complex)
-        self._active_velocity = np.zeros(na)
-        self._active_force = np.zeros(na)
-        self._force = np.zeros(self.n_dof)
         self._contiguous_active = bool(na == self.n_dof)
         self.impedance_error = impedance_error
-        self._lam_ri = self._lam.view(np.float64)                   # interleaved (re, im) for the kernel
-        self._lam_dt_ri = self._lam_dt.view(np.float64)
         self.step_kernel = accelerated.default_kernel()
 
     @property
@@ -226,9 +232,11 @@ class StateSpaceRadiation:
             self._compiled_push(self._active_velocity, False)
 
     def _compiled_push(self, u_dot, update: bool) -> None:
-        accelerated.state_space_push_kernel(self._xr, self._lam_ri, self._lam_dt_ri, u_dot, self.active_dofs,
-                                            self.input_of_mode, self._out_matrix, self._active_velocity,
-                                            self._active_force, self._force, update)
+        accelerated.state_space_push_kernel(u_dot, self._pack_f, self._pack_i, self.n_modes, update)
+
+    def compiled_step(self, step_args):
+        """The integrator's compiled step fused with :meth:`push` (one call; see :mod:`wec_twin.accelerated`)."""
+        return accelerated.fused_state_space_step(*step_args, self._pack_f, self._pack_i, self.n_modes)
 
     # ---- fitting -------------------------------------------------------------------
     @classmethod
