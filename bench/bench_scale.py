@@ -121,8 +121,9 @@ def main(argv=None) -> int:
                 t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
                 step = wall / steps * 1e6
                 order = rad.order if hasattr(rad, "order") else rad.n_lags
-                name = {"direct": "conv direct", "partitioned": f"conv L={rad.block_lags}"}.get(
-                    getattr(rad, "algorithm", None), method)
+                algorithm = getattr(rad, "algorithm", None)
+                name = {"direct": "conv direct", "partitioned": f"conv L={getattr(rad, 'block_lags', 0)}"}.get(
+                    algorithm, method)
                 print(f"{n:>6} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[method, block_lags]:>7.1f}{step:>10.1f}"
                       f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / t_nomem:>10.2f}"
                       f"{radiation_bytes(rad) / 1e6:>8.2f}"

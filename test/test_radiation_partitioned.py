@@ -14,7 +14,7 @@ from conftest import CONFIG_DIR
 from wec_twin import accelerated
 from wec_twin.config import ConfigError, load_config
 from wec_twin.hydro_database import load_netcdf
-from wec_twin.radiation import ConvolutionRadiation, auto_block_lags
+from wec_twin.radiation import ConvolutionRadiation, auto_block_lags, partition_levels
 from wec_twin.simulation import Twin
 
 REL = 1e-10
@@ -35,9 +35,9 @@ def _forces(rad, velocities):
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-@pytest.mark.parametrize("block_lags", [16, 50, 128])
+@pytest.mark.parametrize("block_lags", [2, 16, 32, 128])
 def test_partitioned_equals_direct_sum(db, kernel, block_lags):
-    dt, duration = 0.01, 8.0                      # 800 lags: 50 and 128 do not divide it
+    dt, duration = 0.01, 8.0                      # 800 lags: levels of 2..512 / 16, 64 / 32 / 128 lags; 800 is no multiple of the last
     direct = ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, dt, duration, block_lags=0)
     part = ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, dt, duration, block_lags=block_lags)
     assert direct.algorithm == "direct" and part.algorithm == "partitioned"
@@ -108,9 +108,21 @@ def test_block_length_choice_and_bad_values(db):
     length = auto_block_lags(3000, 60)
     assert length & (length - 1) == 0 and 16 <= length <= 750
     with pytest.raises(ValueError, match="block_lags"):
-        ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, 0.01, 1.0, block_lags=80)
+        ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, 0.01, 1.0, block_lags=80)   # > n_lags / 2
+    with pytest.raises(ValueError, match="power of two"):
+        ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, 0.01, 8.0, block_lags=48)
     cfg = load_config(CONFIG_DIR / "single_float.yaml")
     with pytest.raises(ConfigError, match="radiation.convolution_block_lags"):
         Twin(cfg.with_overrides(radiation={"convolution_block_lags": 1}))
     with pytest.raises(ConfigError, match="radiation.convolution_block_lags"):
         cfg.with_overrides(radiation={"convolution_block_lags": -3})
+
+
+@pytest.mark.parametrize("n_lags, block_lags", [(3000, 16), (800, 2), (800, 128), (4096, 64), (130, 64)])
+def test_levels_cover_every_lag_once(n_lags, block_lags):
+    levels = partition_levels(n_lags, block_lags)
+    covered = [lag for length, parts in levels for lag in range(length, (parts + 1) * length)]
+    assert covered == list(range(block_lags, covered[-1] + 1))      # contiguous, no lag twice
+    assert covered[-1] >= n_lags and covered[-1] - n_lags < levels[-1][0]
+    if (n_lags, block_lags) == (3000, 16):
+        assert levels == [(16, 3), (64, 3), (256, 3), (1024, 2)]

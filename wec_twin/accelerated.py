@@ -331,41 +331,127 @@ if _numba is not None:
                           lam_new, work, minv_jt, chol)
 
     @_jit
-    def _unpack_convolution(pack, n_active, n_dof, ring_lags, head_lags):
-        o = 0
-        buffer_flat = pack[o:o + 2 * ring_lags * n_active]
-        o += 2 * ring_lags * n_active
-        head_matrix = pack[o:o + n_active * head_lags * n_active].reshape((n_active, head_lags * n_active))
-        o += n_active * head_lags * n_active
-        tail_size = pack.size - o - 2 * n_active - n_dof
-        tail = pack[o:o + tail_size].reshape((tail_size // n_active, n_active))
-        o += tail_size
-        active_velocity = pack[o:o + n_active]
-        o += n_active
-        active_force = pack[o:o + n_active]
-        o += n_active
-        force = pack[o:o + n_dof]
-        return buffer_flat, head_matrix, tail, active_velocity, active_force, force
+    def _fft_in_place(a, twiddle):
+        """Radix-2 decimation-in-time FFT of ``a`` (complex, length M = 2 twiddle.size, a power of two),
+        ``twiddle[k] = exp(-2 pi i k / M)``. (The inverse: conjugate, transform, conjugate, divide by M.)
+        """
+        m = a.size
+        j = 0
+        for i in range(1, m):                       # bit-reversal permutation
+            bit = m >> 1
+            while j & bit:
+                j ^= bit
+                bit >>= 1
+            j |= bit
+            if i < j:
+                t = a[i]
+                a[i] = a[j]
+                a[j] = t
+        size = 2
+        while size <= m:
+            half = size // 2
+            stride = m // size
+            for start in range(0, m, size):
+                for k in range(half):
+                    v = a[start + k + half] * twiddle[k * stride]
+                    u = a[start + k]
+                    a[start + k] = u + v
+                    a[start + k + half] = u - v
+            size *= 2
 
     @_jit
-    def _convolution_push(u_dot, pack, ints):
-        """Ring-buffer push of u_dot (active DOFs), then the history force for the next step.
+    def _update_level(buffer_flat, pos, ring_lags, count, length, n_parts, na, spectra, delay, twiddle,
+                      total, work, tails, row0):
+        """A block of one level begins: the input spectra of the last 2L velocities into the
+        delay line, the product with the level's kernel spectra, the inverse FFT: rows
+        ``row0 .. row0 + L - 1`` of ``tails`` (flat, [row, active]) = the level's force over the
+        block's L steps (the numpy ``ConvolutionRadiation._update_level``). Two real
+        sequences share one complex FFT (x = a + i b) both ways.
+        """
+        m = 2 * length
+        newest = (count // length - 1) % n_parts
+        first = pos + 1 + ring_lags - m              # oldest of the last 2L velocities
+        for j in range(0, na, 2):
+            j2 = j + 1 if j + 1 < na else j
+            for t in range(m):
+                re = buffer_flat[(first + t) * na + j]
+                im = buffer_flat[(first + t) * na + j2] if j2 != j else 0.0
+                work[t] = complex(re, im)
+            _fft_in_place(work, twiddle)
+            for f in range(length + 1):
+                x = work[f]
+                y = work[(m - f) % m].conjugate()
+                delay[newest, f, j] = 0.5 * (x + y)
+                delay[newest + n_parts, f, j] = 0.5 * (x + y)
+                if j2 != j:
+                    b = -0.5j * (x - y)
+                    delay[newest, f, j2] = b
+                    delay[newest + n_parts, f, j2] = b
+        for f in range(length + 1):
+            for i in range(na):
+                total[f, i] = 0.0
+        for w in range(n_parts):                     # w outer: each spectra block is streamed once
+            slot = newest + 1 + w
+            for f in range(length + 1):
+                for i in range(na):
+                    acc = 0.0 + 0.0j
+                    for j in range(na):
+                        acc += spectra[w, f, i, j] * delay[slot, f, j]
+                    total[f, i] += acc
+        for i in range(0, na, 2):
+            i2 = i + 1 if i + 1 < na else i
+            # z = y_i + 1j y_i2 (both real): Z = Y_i + 1j Y_i2 on the full circle (Hermitian parts),
+            # then conj(FFT(conj(Z))) / M; the inverse is real + 1j imag
+            for f in range(length + 1):
+                a_f = total[f, i]
+                b_f = total[f, i2] if i2 != i else 0.0 + 0.0j
+                if f == 0 or f == length:
+                    a_f = complex(a_f.real, 0.0)
+                    b_f = complex(b_f.real, 0.0)
+                work[f] = (a_f + 1j * b_f).conjugate()
+                if 0 < f < length:
+                    work[m - f] = (a_f.conjugate() + 1j * b_f.conjugate()).conjugate()
+            _fft_in_place(work, twiddle)
+            scale = 1.0 / m
+            for r in range(length):
+                z = work[length + r]
+                tails[(row0 + r) * na + i] = z.real * scale
+                if i2 != i:
+                    tails[(row0 + r) * na + i2] = -z.imag * scale
+
+    @_jit
+    def _convolution_push(u_dot, pack, ints, cpack):
+        """Ring-buffer push of u_dot (active DOFs), the block updates that begin now, then the
+        history force for the next step (:class:`wec_twin.radiation.ConvolutionRadiation`).
 
         ``ints``: write position, velocities pushed since the reset (both updated here),
-        ring_lags, head_lags, block_lags, then the active DOFs. ``force[active] =
-        -(head_matrix @ newest head_lags velocities + tail[row])`` with row = pushed mod
-        block_lags; the head part is left in ``active_force``. Returns True when this push
-        begins a block (the caller then computes the block's tail and adds its row 0).
+        ring_lags, head_lags, number of levels, (L, P) per level, the active DOFs.
+        ``pack``: ring buffer, head matrix, the levels' tail blocks, active velocity,
+        active force (left holding the head part), force. ``cpack``: per level the kernel
+        spectra, delay line, twiddles and scratch. ``force[active] = -(head_matrix @
+        newest velocities + sum over levels of tail_l[pushed mod L_l])``.
         """
         pos = ints[0] + 1
         count = ints[1] + 1
         ring_lags = ints[2]
         head_lags = ints[3]
-        block_lags = ints[4]
-        active_dofs = ints[5:]
+        n_levels = ints[4]
+        active_dofs = ints[5 + 2 * n_levels:]
         na = active_dofs.size
-        buffer_flat, head_matrix, tail, active_velocity, active_force, force = _unpack_convolution(
-            pack, na, u_dot.size, ring_lags, head_lags)
+        n_dof = u_dot.size
+        tail_rows = 0
+        for lv in range(n_levels):
+            tail_rows += ints[5 + 2 * lv]
+        o = 0
+        buffer_flat = pack[o:o + 2 * ring_lags * na]
+        o += 2 * ring_lags * na
+        head_matrix = pack[o:o + na * head_lags * na].reshape((na, head_lags * na))
+        o += na * head_lags * na
+        tails = pack[o:o + tail_rows * na]                 # flat [row, active]
+        o += tail_rows * na
+        active_velocity = pack[o:o + na]
+        active_force = pack[o + na:o + 2 * na]
+        force = pack[o + 2 * na:o + 2 * na + n_dof]
         if pos == ring_lags:
             pos = 0
         for a in range(na):
@@ -374,19 +460,46 @@ if _numba is not None:
             buffer_flat[pos * na + a] = v
             buffer_flat[(pos + ring_lags) * na + a] = v
         start = (pos + 1 + ring_lags - head_lags) * na
-        window = buffer_flat[start:start + head_lags * na]
-        np.dot(head_matrix, window, active_force)
-        row = count % block_lags if block_lags > 0 else 0
+        width = head_lags * na
+        if na * width > 4096:                         # BLAS dgemv (its call overhead pays off)
+            np.dot(head_matrix, buffer_flat[start:start + width], active_force)
+        else:
+            for i in range(na):
+                acc = 0.0
+                for k in range(width):
+                    acc += head_matrix[i, k] * buffer_flat[start + k]
+                active_force[i] = acc
         for a in range(na):
-            force[active_dofs[a]] = -(active_force[a] + tail[row, a])
+            force[active_dofs[a]] = -active_force[a]
+        oc = 0
+        row0 = 0
+        for lv in range(n_levels):
+            length = ints[5 + 2 * lv]
+            n_parts = ints[6 + 2 * lv]
+            size_spectra = n_parts * (length + 1) * na * na
+            size_delay = 2 * n_parts * (length + 1) * na
+            row = count % length
+            if row == 0:                              # views are made only when a block begins
+                o1 = oc + size_spectra
+                o2 = o1 + size_delay
+                o3 = o2 + length
+                o4 = o3 + (length + 1) * na
+                _update_level(buffer_flat, pos, ring_lags, count, length, n_parts, na,
+                              cpack[oc:o1].reshape((n_parts, length + 1, na, na)),
+                              cpack[o1:o2].reshape((2 * n_parts, length + 1, na)), cpack[o2:o3],
+                              cpack[o3:o4].reshape((length + 1, na)), cpack[o4:o4 + 2 * length], tails, row0)
+            oc += size_spectra + size_delay + length + (length + 1) * na + 2 * length
+            base = (row0 + row) * na
+            for a in range(na):
+                force[active_dofs[a]] -= tails[base + a]
+            row0 += length
         ints[0] = pos
         ints[1] = count
-        return block_lags > 0 and row == 0
 
     @_jit
-    def convolution_push_kernel(u_dot, pack, ints):
-        """:class:`wec_twin.radiation.ConvolutionRadiation` push (packed buffers); True at a block start."""
-        return _convolution_push(u_dot, pack, ints)
+    def convolution_push_kernel(u_dot, pack, ints, cpack):
+        """:class:`wec_twin.radiation.ConvolutionRadiation` push (packed buffers)."""
+        _convolution_push(u_dot, pack, ints, cpack)
 
     @_jit
     def _state_space_push(u_dot, pack, ints, n_modes, update):
@@ -444,11 +557,10 @@ if _numba is not None:
 
     @_jit
     def fused_convolution_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new,
-                               rad_pack, rad_ints):
+                               rad_pack, rad_ints, rad_complex):
         """The fast step with the convolution's history force, then its push of the new velocity.
 
-        Returns (status, position residual, velocity residual, block start); on status 1
-        nothing is pushed.
+        Returns (status, position residual, velocity residual); on status 1 nothing is pushed.
         """
         n = q.size
         mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
@@ -456,9 +568,10 @@ if _numba is not None:
         status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new,
                                               qd_new, qdd_new, lam_new, work, minv_jt, chol)
         if status:
-            return status, pos_res, vel_res, False
+            return status, pos_res, vel_res
         u = _bem_velocity(sign, qd_new, work[3, :n])
-        return status, pos_res, vel_res, _convolution_push(u, rad_pack, rad_ints)
+        _convolution_push(u, rad_pack, rad_ints, rad_complex)
+        return status, pos_res, vel_res
 
     @_jit
     def fused_state_space_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new,

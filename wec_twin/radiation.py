@@ -93,29 +93,35 @@ def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
     return (2.0 / np.pi) * out
 
 
-def auto_block_lags(n_lags: int, n_active: int) -> int:
-    """Block length L of the partitioned convolution for ``n_lags`` lags over ``n_active`` DOFs (0 = direct).
+LEVEL_RATIO = 4          # block length ratio between consecutive levels of the partitioned convolution
 
-    Cost model per step (measured on the development machine, see
-    ``docs/performance.md``): the direct sum costs ``n_active^2 n_lags``
-    multiply-adds; the partitioned one ``n_active^2 (L - 1)`` for the head plus,
-    once per block of L steps, ``n_active^2 n_lags`` complex multiply-adds of the
-    frequency-domain delay line, 2 n_active FFTs of length 2L and a fixed Python
-    overhead. L is the power of two (16..1024, at most n_lags / 4) that minimises
-    it; 0 when the direct sum is as cheap.
+
+def auto_block_lags(n_lags: int, n_active: int) -> int:
+    """First block length of the partitioned convolution for ``n_lags`` lags (0: the direct sum).
+
+    16 (a head of 15 lags summed directly) when the kernel has at least 128 lags;
+    below that the direct sum is as cheap. ``n_active`` is accepted for a cost
+    model; the choice does not depend on it at present (both parts scale with
+    n_active^2).
     """
-    mac_us = 0.2e-3                      # one multiply-add of the head (compiled BLAS dgemv)
-    cmac_us = 0.5e-3                     # one complex multiply-add of the delay line (numpy matmul)
-    block_us = 20.0 + 0.5 * n_active     # the FFTs and numpy call overhead of a block update
-    pairs = n_active * n_active
-    best, best_cost = 0, pairs * n_lags * mac_us
-    length = 16
-    while length <= min(1024, n_lags // 4):
-        cost = pairs * (length - 1) * mac_us + (pairs * n_lags * cmac_us + block_us) / length
-        if cost < 0.8 * best_cost:
-            best, best_cost = length, cost
-        length *= 2
-    return best
+    del n_active
+    return 16 if n_lags >= 128 else 0
+
+
+def partition_levels(n_lags: int, block_lags: int, ratio: int = LEVEL_RATIO) -> list:
+    """[(L, P), ...]: the levels of a non-uniformly partitioned convolution of lags block_lags..n_lags.
+
+    Level l has blocks of L_l = block_lags ratio^l steps and P_l partitions of L_l
+    lags each, covering lags L_l .. (P_l + 1) L_l - 1; inner levels P = ratio - 1
+    (up to the next level's L), the last level up to n_lags (zero-padded).
+    """
+    levels, length = [], int(block_lags)
+    while True:
+        if ratio * length > n_lags:
+            levels.append((length, -(-(n_lags + 1 - length) // length)))
+            return levels
+        levels.append((length, ratio - 1))
+        length *= ratio
 
 
 class ConvolutionRadiation:
@@ -135,15 +141,19 @@ class ConvolutionRadiation:
     * **direct** (``block_lags = 0``): every step, one matrix-vector product of
       the weighted kernels of all lags and DOF pairs with a ring buffer of the
       last ``n_lags`` velocities, ``n_active^2 n_lags`` multiply-adds.
-    * **partitioned** (``block_lags = L > 0``, uniformly partitioned overlap-save):
-      lags 1..L-1 (the *head*) are summed directly every step; lags p L .. p L + L - 1
-      (partitions p = 1..P) act on velocities at least L steps old, so their
-      contribution to the next L steps is computed once per block, at the block's
-      first step, as a product in the frequency domain (FFTs of length 2L of the
-      last 2L velocities, a delay line of the last P input spectra). This is
-      exact (equal to the direct sum to rounding, ``test/test_radiation_partitioned.py``)
-      and costs ~``n_active^2 (L + 4 n_lags / L)`` flops per step instead of
-      ``2 n_active^2 n_lags``. The block update is a burst of work every L steps.
+    * **partitioned** (``block_lags = L0 > 0``, non-uniformly partitioned
+      overlap-save): lags 1..L0-1 (the *head*) are summed directly every step.
+      The rest is split into levels (:func:`partition_levels`) of blocks of
+      L = L0, 4 L0, 16 L0, ... steps; a level's lags p L .. p L + L - 1 (p >= 1)
+      act on velocities at least L steps old, so their contribution to the next
+      L steps is computed once per block, at its first step, as a product in the
+      frequency domain (FFTs of length 2L of the last 2L velocities, a delay line
+      of the level's last P input spectra). Exact: equal to the direct sum to
+      rounding (``test/test_radiation_partitioned.py``). For 30 s at dt = 0.01 s
+      (3000 lags) and L0 = 16 it costs ~``n_active^2 (15 + 4 x 11)`` real
+      multiply-adds per step instead of ``n_active^2 3000``. A step that begins a
+      block of the longest level (every 10 s here) does that level's update (a
+      burst of a few FFTs and ``n_active^2 2 L`` complex multiply-adds).
 
     :attr:`step_kernel` ('numpy' reference or 'numba', default from ``WEC_TWIN_KERNEL``,
     see :mod:`wec_twin.accelerated`): with numba, ``push`` is one compiled call
@@ -179,49 +189,56 @@ class ConvolutionRadiation:
         if block_lags is None:
             block_lags = auto_block_lags(n_lags, na)
         block_lags = int(block_lags)
-        if block_lags < 0 or (block_lags and not 2 <= block_lags <= n_lags // 2):
-            raise ValueError(f"block_lags must be 0 (direct) or 2..n_lags/2 = {n_lags // 2}, got {block_lags}")
+        if block_lags and not (2 <= block_lags <= n_lags // 2 and block_lags & (block_lags - 1) == 0):
+            raise ValueError(f"block_lags must be 0 (direct sum) or a power of two from 2 to n_lags / 2 = "
+                             f"{n_lags // 2}, got {block_lags}")
         self.block_lags = block_lags
         self.algorithm = "partitioned" if block_lags else "direct"
+        self.levels = partition_levels(n_lags, block_lags) if block_lags else []
         # ring buffer of the last ``ring_lags`` velocities (doubled: the window is always contiguous);
         # the head sums the newest ``head_lags`` of them with lags head_lags..1
-        self.ring_lags = 2 * block_lags if block_lags else n_lags
+        self.ring_lags = 2 * self.levels[-1][0] if block_lags else n_lags
         self.head_lags = block_lags - 1 if block_lags else n_lags
         lag_of_slot = self.head_lags - np.arange(self.head_lags)          # head slot s (0 = oldest) -> lag
-        n_tail_rows = max(block_lags, 1)
         # one float buffer for everything the compiled push reads and writes (a few kernel arguments)
         self._pack_f, views = accelerated.packed_arrays(
-            buffer=(2 * self.ring_lags, na), head_matrix=(na, self.head_lags * na), tail=(n_tail_rows, na),
+            buffer=(2 * self.ring_lags, na), head_matrix=(na, self.head_lags * na),
+            tails=(sum(length for length, _ in self.levels), na),
             active_velocity=(na,), active_force=(na,), force=(self.n_dof,))
         self._buffer = views["buffer"]
         self._head_matrix = views["head_matrix"]                            # [infl, (slot, rad)]
         self._head_matrix[:] = wa[lag_of_slot].transpose(2, 0, 1).reshape(na, self.head_lags * na)
-        self._tail = views["tail"]                                          # tail force of this block [r, infl]
         self._active_velocity = views["active_velocity"]
-        self._active_force = views["active_force"]                          # head force (kernel) [infl]
+        self._active_force = views["active_force"]                          # head force [infl]
         self._force = views["force"]
-        # integer state and layout for the compiled push: write position, velocities pushed since the
-        # last reset, ring_lags, head_lags, block_lags, then the active DOFs (the kernel updates 0 and 1)
-        self._pack_i = np.concatenate([[self.ring_lags - 1, 0, self.ring_lags, self.head_lags, block_lags],
-                                       self.active_dofs]).astype(np.int64)
-        if block_lags:
-            length = block_lags
-            n_parts = n_lags // length                                      # p = 1..P: lags p L .. p L + L - 1
-            self.n_partitions = n_parts
+        # per level: kernel spectra [w, f, infl, rad] (w = 0 pairs with the oldest input spectrum), the
+        # delay line of input spectra X_j (rfft of velocities (j-1) L .. j L + L - 1, at slots j mod P and
+        # j mod P + P: the last P oldest first are one slice), FFT twiddles exp(-2 pi i k / 2L), scratch
+        shapes = {}
+        for i, (length, n_parts) in enumerate(self.levels):
+            shapes.update({f"spectra{i}": (n_parts, length + 1, na, na),
+                           f"delay{i}": (2 * n_parts, length + 1, na), f"twiddle{i}": (length,),
+                           f"sum{i}": (length + 1, na), f"work{i}": (2 * length,)})
+        self._pack_c, cviews = accelerated.packed_arrays(np.complex128, **shapes)
+        self._tails, self._spectra, self._delay = [], [], []
+        row = 0
+        for i, (length, n_parts) in enumerate(self.levels):
             seg = np.zeros((n_parts, 2 * length, na, na))
             for p in range(1, n_parts + 1):
                 lags = wa[p * length:min(p * length + length, n_lags + 1)]
                 seg[p - 1, :len(lags)] = lags
-            spectra = np.fft.rfft(seg, axis=1)[::-1]                        # [w, f, rad, infl], w = P - p
-            # batched matmul layout [f, infl, (w, rad)]: w = 0 pairs with the oldest input spectrum
-            self._tail_spectra = np.ascontiguousarray(
-                spectra.transpose(1, 3, 0, 2).reshape(length + 1, na, n_parts * na))
-            # delay line of input spectra X_j (rfft of velocities (j-1) L .. j L + L - 1), doubled like the
-            # ring buffer so that the last P of them, oldest first, are one slice: X_j at slots j mod P, + P
-            self._delay_line = np.zeros((length + 1, 2 * n_parts, na), complex)
-            self._tail_spectrum = np.zeros((length + 1, na, 1), complex)
-        else:
-            self.n_partitions = 0
+            cviews[f"spectra{i}"][:] = np.fft.rfft(seg, axis=1)[::-1].transpose(0, 1, 3, 2)
+            cviews[f"twiddle{i}"][:] = np.exp(-2j * np.pi * np.arange(length) / (2 * length))
+            self._spectra.append(cviews[f"spectra{i}"])
+            self._delay.append(cviews[f"delay{i}"])
+            self._tails.append(views["tails"][row:row + length])            # this block's force [r, infl]
+            row += length
+        # integer state and layout for the compiled push: write position, velocities pushed since the
+        # last reset (the kernel updates both), ring_lags, head_lags, the number of levels, (L, P) per
+        # level, then the active DOFs
+        self._pack_i = np.array([self.ring_lags - 1, 0, self.ring_lags, self.head_lags, len(self.levels)]
+                                + [v for level in self.levels for v in level] + list(self.active_dofs),
+                                np.int64)
         self.step_kernel = accelerated.default_kernel()
 
     @property
@@ -252,30 +269,27 @@ class ConvolutionRadiation:
     def _evaluate_history_force(self) -> None:
         head = self._window()[self.ring_lags - self.head_lags:].reshape(-1)
         np.dot(self._head_matrix, head, out=self._active_force)
-        row = self._count % self.block_lags if self.block_lags else 0
-        self._force[self.active_dofs] = -(self._active_force + self._tail[row])
+        total = self._active_force.copy()
+        for (length, _), tail in zip(self.levels, self._tails):
+            total += tail[self._count % length]
+        self._force[self.active_dofs] = -total
 
-    def _update_tail(self) -> None:
-        """At a block's first step: the partitions' force for the block's L steps (overlap-save)."""
-        length, n_parts = self.block_lags, self.n_partitions
+    def _update_level(self, i: int) -> None:
+        """At the first step of a block of level i: its partitions' force for the block (overlap-save)."""
+        length, n_parts = self.levels[i]
         newest = (self._count // length - 1) % n_parts             # block b: its newest input X_{b-1}
         spectrum = np.fft.rfft(self._window()[-2 * length:], axis=0)
-        self._delay_line[:, newest] = spectrum
-        self._delay_line[:, newest + n_parts] = spectrum
-        inputs = self._delay_line[:, newest + 1:newest + 1 + n_parts].reshape(length + 1, -1, 1)
-        np.matmul(self._tail_spectra, inputs, out=self._tail_spectrum)        # [f, infl, 1]
-        self._tail[:] = np.fft.irfft(self._tail_spectrum[:, :, 0], n=2 * length, axis=0)[length:]
-
-    def _start_block(self) -> None:
-        """After the compiled push that began a block: its tail, added to the force of its first step."""
-        self._update_tail()
-        self._force[self.active_dofs] = -(self._active_force + self._tail[0])
+        delay = self._delay[i]
+        delay[newest] = spectrum
+        delay[newest + n_parts] = spectrum
+        total = np.einsum("wfij,wfj->fi", self._spectra[i], delay[newest + 1:newest + 1 + n_parts])
+        self._tails[i][:] = np.fft.irfft(total, n=2 * length, axis=0)[length:]
 
     def reset(self) -> None:
         self._buffer[:] = 0.0
-        self._tail[:] = 0.0
-        if self.block_lags:
-            self._delay_line[:] = 0.0
+        for tail, delay in zip(self._tails, self._delay):
+            tail[:] = 0.0
+            delay[:] = 0.0
         self._pack_i[0] = self.ring_lags - 1
         self._pack_i[1] = 0
         if self._kernel == "numba":
@@ -284,8 +298,7 @@ class ConvolutionRadiation:
     def push(self, u_dot) -> None:
         """Append the newest velocity (n_dof,) in the BEM DOFs (m/s, rad/s)."""
         if self._kernel == "numba":
-            if accelerated.convolution_push_kernel(u_dot, self._pack_f, self._pack_i):
-                self._start_block()
+            accelerated.convolution_push_kernel(u_dot, self._pack_f, self._pack_i, self._pack_c)
             return
         pos = self._pos + 1
         if pos == self.ring_lags:
@@ -295,16 +308,13 @@ class ConvolutionRadiation:
         self._buffer[pos + self.ring_lags] = self._active_velocity
         self._pack_i[0] = pos
         self._pack_i[1] += 1
-        if self.block_lags and self._count % self.block_lags == 0:
-            self._update_tail()
+        for i, (length, _) in enumerate(self.levels):
+            if self._count % length == 0:
+                self._update_level(i)
 
     def compiled_step(self, step_args):
         """The integrator's compiled step fused with :meth:`push` (one call; see :mod:`wec_twin.accelerated`)."""
-        status, pos_res, vel_res, block_start = accelerated.fused_convolution_step(
-            *step_args, self._pack_f, self._pack_i)
-        if block_start:
-            self._start_block()
-        return status, pos_res, vel_res
+        return accelerated.fused_convolution_step(*step_args, self._pack_f, self._pack_i, self._pack_c)
 
     def history_force(self) -> np.ndarray:
         """-sum_{k>=1} W_k^T u_dot_{n+1-k} (n_dof,), N: memory force at the next step from stored velocities.
