@@ -4,7 +4,8 @@
 For 1, 2, 5, 10, 20 floats and the convolution (direct sum, and partitioned
 with the automatic block length) and state-space radiation (plus a
 constant-coefficient, no-memory baseline) it times headless batch
-runs at dt = 0.01 s (min of ``--repeats``, pinned to one core) and prints a
+runs at dt = 0.01 s (min of ``--repeats`` interleaved runs: every case once, then again;
+pinned to one core) and prints a
 table: step time, real-time factor, radiation arrays (bytes), peak RSS, the
 ratio of the step time to the no-memory run (issue 7 targets: <= 1.2
 convolution, <= 1.05 state-space) and the radiation's share of the step.
@@ -44,6 +45,7 @@ from perf_common import (NoMemoryRadiation, load_avg, pin_to_one_core, platform_
                          synthetic_platform, time_batch, time_call)
 from wec_twin import accelerated
 from wec_twin.model import WecModel
+from wec_twin.simulation import Twin
 
 _REALISATIONS = {}
 _make_radiation = WecModel.make_radiation
@@ -66,8 +68,20 @@ WecModel.make_radiation = _cached_radiation
 
 
 def radiation_bytes(rad) -> int:
-    return int(sum(v.nbytes for v in vars(rad).values() if isinstance(v, np.ndarray)
-                   and v is not getattr(rad, "kernel", None)))
+    """Bytes of the radiation object's arrays (each buffer once: packed views are not counted twice)."""
+    roots = {}
+    for name, value in vars(rad).items():
+        if isinstance(value, list):
+            values = value
+        else:
+            values = [value]
+        for v in values:
+            if not isinstance(v, np.ndarray) or name == "kernel":
+                continue
+            while isinstance(v.base, np.ndarray):
+                v = v.base
+            roots[id(v)] = v.nbytes
+    return int(sum(roots.values()))
 
 
 def main(argv=None) -> int:
@@ -97,35 +111,41 @@ def main(argv=None) -> int:
         if db is None:
             db = synthetic_platform(base)
             label = "SYNTHETIC"
+        cases = [("none (const)", base, lambda tw: NoMemoryRadiation(tw.model.db))]
+        cases += [(None, base.with_overrides(radiation={"method": method, "convolution_block_lags": lags}), None)
+                  for method, lags in (("convolution", 0), ("convolution", "auto"), ("state_space", "auto"))]
         fit_s = {}
         for kernel in kernels:
             os.environ[accelerated.ENV_VAR] = kernel          # read by every Twin built below
-            t_nomem, _, _ = time_batch(base, db, args.duration, args.repeats,
-                                       radiation=lambda tw: NoMemoryRadiation(tw.model.db))
-            steps = int(round(args.duration / base.simulation.dt_s))
-            step0 = t_nomem / steps * 1e6
-            print(f"{n:>6} {label:<10}{kernel:<6}{'none (const)':<13}{0:>6}{0:>7.1f}{step0:>10.1f}"
-                  f"{args.duration / t_nomem:>8.0f}{0:>9.1f}{0:>6.0f}%{1.0:>10.2f}{0:>8.1f}"
-                  f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
-            for method, block_lags in (("convolution", 0), ("convolution", "auto"), ("state_space", "auto")):
-                cfg = base.with_overrides(radiation={"method": method, "convolution_block_lags": block_lags})
-                if (method, block_lags) not in fit_s:
+            for i, (_, cfg, _) in enumerate(cases):            # build (and fit) each radiation once
+                if i not in fit_s:
                     t0 = time.perf_counter()
-                    from wec_twin.simulation import Twin
                     Twin(cfg, db)
-                    fit_s[method, block_lags] = time.perf_counter() - t0
-                wall, ts, twin = time_batch(cfg, db, args.duration, args.repeats)
+                    fit_s[i] = time.perf_counter() - t0
+            # interleaved repeats (case after case, then again): slow drifts of the shared machine
+            # hit every case alike; the minimum over repeats is reported
+            best = [np.inf] * len(cases)
+            twins = [None] * len(cases)
+            for _ in range(args.repeats):
+                for i, (_, cfg, radiation) in enumerate(cases):
+                    wall, _, twins[i] = time_batch(cfg, db, args.duration, 1, radiation=radiation)
+                    best[i] = min(best[i], wall)
+            steps = int(round(args.duration / base.simulation.dt_s))
+            for i, (name, cfg, _) in enumerate(cases):
+                twin, wall = twins[i], best[i]
                 rad = twin.radiation
                 assert twin.integrator.step_kernel == kernel and rad.step_kernel == kernel
-                u = np.zeros(rad.n_dof)
-                t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
+                if name is None:
+                    name = {"direct": "conv direct", "partitioned": f"conv L0={getattr(rad, 'block_lags', 0)}"}.get(
+                        getattr(rad, "algorithm", None), "state_space")
+                    order = rad.order if hasattr(rad, "order") else rad.n_lags
+                    u = np.zeros(rad.n_dof)
+                    t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
+                else:
+                    order, t_rad = 0, 0.0
                 step = wall / steps * 1e6
-                order = rad.order if hasattr(rad, "order") else rad.n_lags
-                algorithm = getattr(rad, "algorithm", None)
-                name = {"direct": "conv direct", "partitioned": f"conv L={getattr(rad, 'block_lags', 0)}"}.get(
-                    algorithm, method)
-                print(f"{n:>6} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[method, block_lags]:>7.1f}{step:>10.1f}"
-                      f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / t_nomem:>10.2f}"
+                print(f"{n:>6} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[i]:>7.1f}{step:>10.1f}"
+                      f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / best[0]:>10.2f}"
                       f"{radiation_bytes(rad) / 1e6:>8.2f}"
                       f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
                 if hasattr(rad, "fit_error") and kernel == kernels[0]:

@@ -461,7 +461,7 @@ if _numba is not None:
             buffer_flat[(pos + ring_lags) * na + a] = v
         start = (pos + 1 + ring_lags - head_lags) * na
         width = head_lags * na
-        if na * width > 4096:                         # BLAS dgemv (its call overhead pays off)
+        if na * width > 256:                          # BLAS dgemv (its call overhead pays off)
             np.dot(head_matrix, buffer_flat[start:start + width], active_force)
         else:
             for i in range(na):
@@ -533,7 +533,14 @@ if _numba is not None:
                 lim = lam_ri[2 * m + 1]
                 xr[2 * m] = (xre * lre - xim * lim) + lam_dt_ri[2 * m] * u
                 xr[2 * m + 1] = (xre * lim + xim * lre) + lam_dt_ri[2 * m + 1] * u
-        np.dot(out_matrix, xr, active_force)
+        if na * m2 > 256:                             # BLAS dgemv (its call overhead pays off)
+            np.dot(out_matrix, xr, active_force)
+        else:
+            for i in range(na):
+                acc = 0.0
+                for k in range(m2):
+                    acc += out_matrix[i, k] * xr[k]
+                active_force[i] = acc
         for a in range(na):
             force[active_dofs[a]] = active_force[a]
 
