@@ -436,41 +436,37 @@ if _numba is not None:
         ring_lags = ints[2]
         head_lags = ints[3]
         n_levels = ints[4]
-        active_dofs = ints[5 + 2 * n_levels:]
-        na = active_dofs.size
-        n_dof = u_dot.size
+        o_dofs = 5 + 2 * n_levels                     # ints[o_dofs:]: the active DOFs
+        na = ints.size - o_dofs
         tail_rows = 0
         for lv in range(n_levels):
             tail_rows += ints[5 + 2 * lv]
-        o = 0
-        buffer_flat = pack[o:o + 2 * ring_lags * na]
-        o += 2 * ring_lags * na
-        head_matrix = pack[o:o + na * head_lags * na].reshape((na, head_lags * na))
-        o += na * head_lags * na
-        tails = pack[o:o + tail_rows * na]                 # flat [row, active]
-        o += tail_rows * na
-        active_velocity = pack[o:o + na]
-        active_force = pack[o + na:o + 2 * na]
-        force = pack[o + 2 * na:o + 2 * na + n_dof]
+        # flat offsets into pack (no array views on the common path: each costs a reference count)
+        o_head = 2 * ring_lags * na
+        width = head_lags * na
+        o_tails = o_head + na * width
+        o_vel = o_tails + tail_rows * na
+        o_act = o_vel + na
+        o_force = o_act + na
         if pos == ring_lags:
             pos = 0
         for a in range(na):
-            v = u_dot[active_dofs[a]]
-            active_velocity[a] = v
-            buffer_flat[pos * na + a] = v
-            buffer_flat[(pos + ring_lags) * na + a] = v
+            v = u_dot[ints[o_dofs + a]]
+            pack[o_vel + a] = v
+            pack[pos * na + a] = v
+            pack[(pos + ring_lags) * na + a] = v
         start = (pos + 1 + ring_lags - head_lags) * na
-        width = head_lags * na
         if na * width > 256:                          # BLAS dgemv (its call overhead pays off)
-            np.dot(head_matrix, buffer_flat[start:start + width], active_force)
+            np.dot(pack[o_head:o_tails].reshape((na, width)), pack[start:start + width], pack[o_act:o_act + na])
         else:
             for i in range(na):
                 acc = 0.0
+                row = o_head + i * width
                 for k in range(width):
-                    acc += head_matrix[i, k] * buffer_flat[start + k]
-                active_force[i] = acc
+                    acc += pack[row + k] * pack[start + k]
+                pack[o_act + i] = acc
         for a in range(na):
-            force[active_dofs[a]] = -active_force[a]
+            pack[o_force + ints[o_dofs + a]] = -pack[o_act + a]
         oc = 0
         row0 = 0
         for lv in range(n_levels):
@@ -484,14 +480,15 @@ if _numba is not None:
                 o2 = o1 + size_delay
                 o3 = o2 + length
                 o4 = o3 + (length + 1) * na
-                _update_level(buffer_flat, pos, ring_lags, count, length, n_parts, na,
+                _update_level(pack[0:o_head], pos, ring_lags, count, length, n_parts, na,
                               cpack[oc:o1].reshape((n_parts, length + 1, na, na)),
                               cpack[o1:o2].reshape((2 * n_parts, length + 1, na)), cpack[o2:o3],
-                              cpack[o3:o4].reshape((length + 1, na)), cpack[o4:o4 + 2 * length], tails, row0)
+                              cpack[o3:o4].reshape((length + 1, na)), cpack[o4:o4 + 2 * length],
+                              pack[o_tails:o_vel], row0)
             oc += size_spectra + size_delay + length + (length + 1) * na + 2 * length
-            base = (row0 + row) * na
+            base = o_tails + (row0 + row) * na
             for a in range(na):
-                force[active_dofs[a]] -= tails[base + a]
+                pack[o_force + ints[o_dofs + a]] -= pack[base + a]
             row0 += length
         ints[0] = pos
         ints[1] = count
@@ -507,42 +504,39 @@ if _numba is not None:
 
         ``pack``: x, lambda, lambda dt (complex, as interleaved re, im), the output
         matrix (n_active, 2 n_modes), active velocity, active force, force (n_dof);
-        ``ints``: active DOFs, then the input (active index) of each mode.
+        ``ints``: active DOFs, then the input (active index) of each mode. Flat
+        offsets, no array views (each view costs a reference count).
         """
         m2 = 2 * n_modes
         na = ints.size - n_modes
-        active_dofs = ints[:na]
-        input_of_mode = ints[na:]
-        xr = pack[0:m2]
-        lam_ri = pack[m2:2 * m2]
-        lam_dt_ri = pack[2 * m2:3 * m2]
-        o = 3 * m2
-        out_matrix = pack[o:o + na * m2].reshape((na, m2))
-        o += na * m2
-        active_velocity = pack[o:o + na]
-        active_force = pack[o + na:o + 2 * na]
-        force = pack[o + 2 * na:]
+        o_lam = m2
+        o_lam_dt = 2 * m2
+        o_out = 3 * m2
+        o_vel = o_out + na * m2
+        o_act = o_vel + na
+        o_force = o_act + na
         if update:
             for a in range(na):
-                active_velocity[a] = u_dot[active_dofs[a]]
+                pack[o_vel + a] = u_dot[ints[a]]
             for m in range(n_modes):
-                u = active_velocity[input_of_mode[m]]
-                xre = xr[2 * m]
-                xim = xr[2 * m + 1]
-                lre = lam_ri[2 * m]
-                lim = lam_ri[2 * m + 1]
-                xr[2 * m] = (xre * lre - xim * lim) + lam_dt_ri[2 * m] * u
-                xr[2 * m + 1] = (xre * lim + xim * lre) + lam_dt_ri[2 * m + 1] * u
+                u = pack[o_vel + ints[na + m]]
+                xre = pack[2 * m]
+                xim = pack[2 * m + 1]
+                lre = pack[o_lam + 2 * m]
+                lim = pack[o_lam + 2 * m + 1]
+                pack[2 * m] = (xre * lre - xim * lim) + pack[o_lam_dt + 2 * m] * u
+                pack[2 * m + 1] = (xre * lim + xim * lre) + pack[o_lam_dt + 2 * m + 1] * u
         if na * m2 > 256:                             # BLAS dgemv (its call overhead pays off)
-            np.dot(out_matrix, xr, active_force)
+            np.dot(pack[o_out:o_vel].reshape((na, m2)), pack[0:m2], pack[o_act:o_act + na])
         else:
             for i in range(na):
                 acc = 0.0
+                row = o_out + i * m2
                 for k in range(m2):
-                    acc += out_matrix[i, k] * xr[k]
-                active_force[i] = acc
+                    acc += pack[row + k] * pack[k]
+                pack[o_act + i] = acc
         for a in range(na):
-            force[active_dofs[a]] = active_force[a]
+            pack[o_force + ints[a]] = pack[o_act + a]
 
     @_jit
     def state_space_push_kernel(u_dot, pack, ints, n_modes, update):
