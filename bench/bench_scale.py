@@ -21,7 +21,7 @@ not importable). The radiation realisation of each (floats, method) is built
 once and reused by every repeat and kernel (the state-space fit of 20 floats
 takes a while), reset between runs.
 
-    /tmp/venv/bin/python bench/bench_scale.py [--floats 1 2 5 10 20] [--duration 10] [--kernel 30]
+    /tmp/venv/bin/python bench/bench_scale.py [--floats 1 2 5 10 20] [--duration 10] [--kernel 30 [60 ...]]
         [--kernels numpy numba]
 """
 from __future__ import annotations
@@ -84,72 +84,79 @@ def radiation_bytes(rad) -> int:
     return int(sum(roots.values()))
 
 
+def bench_rows(n: int, memory_s: float, kernels, args, tmp) -> None:
+    """Print the rows of n floats at memory length memory_s: no memory, direct, partitioned, state-space."""
+    base = platform_config(n, "convolution", tmp).with_overrides(
+        radiation={"kernel_duration_s": memory_s}, wave={"ramp_s": 5.0})
+    db = real_database_for(base)
+    label = "shipped"
+    if db is None:
+        db = synthetic_platform(base)
+        label = "SYNTHETIC"
+    cases = [("none (const)", base, lambda tw: NoMemoryRadiation(tw.model.db))]
+    cases += [(None, base.with_overrides(radiation={"method": method, "convolution_block_lags": lags}), None)
+              for method, lags in (("convolution", 0), ("convolution", "auto"), ("state_space", "auto"))]
+    fit_s = {}
+    for kernel in kernels:
+        os.environ[accelerated.ENV_VAR] = kernel          # read by every Twin built below
+        for i, (_, cfg, _) in enumerate(cases):            # build (and fit) each radiation once
+            if i not in fit_s:
+                t0 = time.perf_counter()
+                Twin(cfg, db)
+                fit_s[i] = time.perf_counter() - t0
+        # interleaved repeats (case after case, then again): slow drifts of the shared machine
+        # hit every case alike; the minimum over repeats is reported
+        best = [np.inf] * len(cases)
+        twins = [None] * len(cases)
+        for _ in range(args.repeats):
+            for i, (_, cfg, radiation) in enumerate(cases):
+                wall, _, twins[i] = time_batch(cfg, db, args.duration, 1, radiation=radiation)
+                best[i] = min(best[i], wall)
+        steps = int(round(args.duration / base.simulation.dt_s))
+        for i, (name, cfg, _) in enumerate(cases):
+            twin, wall = twins[i], best[i]
+            rad = twin.radiation
+            assert twin.integrator.step_kernel == kernel and rad.step_kernel == kernel
+            if name is None:
+                name = {"direct": "conv direct", "partitioned": f"conv L0={getattr(rad, 'block_lags', 0)}"}.get(
+                    getattr(rad, "algorithm", None), "state_space")
+                order = rad.order if hasattr(rad, "order") else rad.n_lags
+                u = np.zeros(rad.n_dof)
+                t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
+            else:
+                order, t_rad = 0, 0.0
+            step = wall / steps * 1e6
+            print(f"{n:>6}{memory_s:>6.0f} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[i]:>7.1f}{step:>10.1f}"
+                  f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / best[0]:>10.2f}"
+                  f"{radiation_bytes(rad) / 1e6:>8.2f}"
+                  f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
+            if hasattr(rad, "fit_error") and kernel == kernels[0]:
+                print(f"{'':>13}{str(rad)}", flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--floats", type=int, nargs="+", default=[1, 2, 5, 10, 20])
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--kernel", type=float, default=30.0, help="kernel_duration_s (memory length)")
+    ap.add_argument("--kernel", type=float, nargs="+", default=[30.0],
+                    help="kernel_duration_s (memory length); several: one block of rows each")
     ap.add_argument("--kernels", nargs="+", default=["numpy", "numba"], choices=("numpy", "numba"),
                     help="step kernels to time (WEC_TWIN_KERNEL for each run)")
     args = ap.parse_args(argv)
     kernels = [k for k in args.kernels if k == "numpy" or accelerated.numba_available()]
     print(f"# bench_scale: {pin_to_one_core()}, {load_avg()}; min of {args.repeats} runs of "
-          f"{args.duration} s simulated, kernel {args.kernel} s; step kernels {kernels} "
+          f"{args.duration} s simulated, kernel(s) {args.kernel} s; step kernels {kernels} "
           f"(numba {accelerated.numba_version() or 'not importable'}), "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
-    hdr = (f"{'floats':>6} {'db':<10}{'step':<6}{'radiation':<13}{'order':>6}{'fit s':>7}{'step us':>10}{'RTF':>8}"
+    hdr = (f"{'floats':>6}{'T s':>6} {'db':<10}{'step':<6}{'radiation':<13}{'order':>6}{'fit s':>7}{'step us':>10}{'RTF':>8}"
            f"{'rad us':>9}{'share':>7}{'vs no-mem':>10}{'rad MB':>8}{'RSS MB':>8}")
     print(hdr)
     print("-" * len(hdr))
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="wec_bench_scale_"))
     for n in args.floats:
-        base = platform_config(n, "convolution", tmp).with_overrides(
-            radiation={"kernel_duration_s": args.kernel}, wave={"ramp_s": 5.0})
-        db = real_database_for(base)
-        label = "shipped"
-        if db is None:
-            db = synthetic_platform(base)
-            label = "SYNTHETIC"
-        cases = [("none (const)", base, lambda tw: NoMemoryRadiation(tw.model.db))]
-        cases += [(None, base.with_overrides(radiation={"method": method, "convolution_block_lags": lags}), None)
-                  for method, lags in (("convolution", 0), ("convolution", "auto"), ("state_space", "auto"))]
-        fit_s = {}
-        for kernel in kernels:
-            os.environ[accelerated.ENV_VAR] = kernel          # read by every Twin built below
-            for i, (_, cfg, _) in enumerate(cases):            # build (and fit) each radiation once
-                if i not in fit_s:
-                    t0 = time.perf_counter()
-                    Twin(cfg, db)
-                    fit_s[i] = time.perf_counter() - t0
-            # interleaved repeats (case after case, then again): slow drifts of the shared machine
-            # hit every case alike; the minimum over repeats is reported
-            best = [np.inf] * len(cases)
-            twins = [None] * len(cases)
-            for _ in range(args.repeats):
-                for i, (_, cfg, radiation) in enumerate(cases):
-                    wall, _, twins[i] = time_batch(cfg, db, args.duration, 1, radiation=radiation)
-                    best[i] = min(best[i], wall)
-            steps = int(round(args.duration / base.simulation.dt_s))
-            for i, (name, cfg, _) in enumerate(cases):
-                twin, wall = twins[i], best[i]
-                rad = twin.radiation
-                assert twin.integrator.step_kernel == kernel and rad.step_kernel == kernel
-                if name is None:
-                    name = {"direct": "conv direct", "partitioned": f"conv L0={getattr(rad, 'block_lags', 0)}"}.get(
-                        getattr(rad, "algorithm", None), "state_space")
-                    order = rad.order if hasattr(rad, "order") else rad.n_lags
-                    u = np.zeros(rad.n_dof)
-                    t_rad = time_call(rad.history_force, 500) + time_call(lambda: rad.push(u), 500)
-                else:
-                    order, t_rad = 0, 0.0
-                step = wall / steps * 1e6
-                print(f"{n:>6} {label:<10}{kernel:<6}{name:<13}{order:>6}{fit_s[i]:>7.1f}{step:>10.1f}"
-                      f"{args.duration / wall:>8.0f}{t_rad:>9.1f}{100 * t_rad / step:>6.0f}%{wall / best[0]:>10.2f}"
-                      f"{radiation_bytes(rad) / 1e6:>8.2f}"
-                      f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:>8.0f}", flush=True)
-                if hasattr(rad, "fit_error") and kernel == kernels[0]:
-                    print(f"{'':>7}{str(rad)}", flush=True)
+        for memory_s in args.kernel:
+            bench_rows(n, memory_s, kernels, args, tmp)
     print("# step us / RTF: run_batch wall per step / simulated per wall time; rad us: history_force + push;")
     print("# vs no-mem: run_batch wall relative to the constant-coefficient run; rad MB: radiation arrays;")
     print("# RSS: peak resident set of this process so far. SYNTHETIC rows are timing-only databases.")

@@ -21,6 +21,7 @@ radiation:
   kernel_duration_s: 30.0    # truncation of K(t)
   state_space_max_order: 12
   state_space_tolerance: 0.02
+  # convolution_block_lags: auto   # 0: direct sum; a power of two: partitioned, first block (steps)
 excitation:
   impulse_response_half_width_s: 20.0   # elevation-driven excitation: twin runs this far behind the wave input
 wave:

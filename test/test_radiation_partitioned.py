@@ -103,9 +103,8 @@ def test_twin_with_partitioned_convolution_follows_the_direct_sum():
 
 
 def test_block_length_choice_and_bad_values(db):
-    assert auto_block_lags(40, 6) == 0                     # short kernels: the direct sum
-    assert auto_block_lags(3000, 6) > 0
-    length = auto_block_lags(3000, 60)
+    assert auto_block_lags(40) == 0                        # short kernels: the direct sum
+    length = auto_block_lags(3000)
     assert length & (length - 1) == 0 and 16 <= length <= 750
     with pytest.raises(ValueError, match="block_lags"):
         ConvolutionRadiation(db.omega_rad_s, db.radiation_damping, 0.01, 1.0, block_lags=80)   # > n_lags / 2

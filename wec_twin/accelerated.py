@@ -103,6 +103,28 @@ def default_kernel() -> str:
     return resolve_kernel(value, f"environment variable {ENV_VAR}")
 
 
+class KernelChoice:
+    """Mixin: the ``step_kernel`` attribute ('numpy' reference or 'numba'; settable, 'auto' resolves).
+
+    Errors name ``<ClassName>.step_kernel``. Subclasses that cache a compiled
+    result override :meth:`_kernel_selected` (called after every assignment).
+    """
+
+    _kernel = "numpy"
+
+    @property
+    def step_kernel(self) -> str:
+        return self._kernel
+
+    @step_kernel.setter
+    def step_kernel(self, value) -> None:
+        self._kernel = resolve_kernel(value, f"{type(self).__name__}.step_kernel")
+        self._kernel_selected()
+
+    def _kernel_selected(self) -> None:
+        pass
+
+
 def set_kernel(twin, kernel: str) -> str:
     """Select ``kernel`` for a :class:`wec_twin.simulation.Twin`'s integrator and radiation; returns it."""
     twin.integrator.step_kernel = kernel
@@ -557,21 +579,28 @@ if _numba is not None:
                           lam_new, work, minv_jt, chol)
 
     @_jit
+    def _step_with_memory(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new, rad_pack):
+        """The fast step with the memory force stored at the end of ``rad_pack`` (the radiation's
+        ``force``); returns (status, position residual, velocity residual, the new BEM velocity
+        in a work row)."""
+        n = q.size
+        mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
+        status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation,
+                                              rad_pack[rad_pack.size - n:], q_new, qd_new, qdd_new, lam_new,
+                                              work, minv_jt, chol)
+        return status, pos_res, vel_res, _bem_velocity(sign, qd_new, work[3, :n])
+
+    @_jit
     def fused_convolution_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new,
                                rad_pack, rad_ints, rad_complex):
         """The fast step with the convolution's history force, then its push of the new velocity.
 
         Returns (status, position residual, velocity residual); on status 1 nothing is pushed.
         """
-        n = q.size
-        mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
-        memory = rad_pack[rad_pack.size - n:]
-        status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new,
-                                              qd_new, qdd_new, lam_new, work, minv_jt, chol)
-        if status:
-            return status, pos_res, vel_res
-        u = _bem_velocity(sign, qd_new, work[3, :n])
-        _convolution_push(u, rad_pack, rad_ints, rad_complex)
+        status, pos_res, vel_res, u = _step_with_memory(dt, pack, q, qd, qdd, excitation, q_new, qd_new,
+                                                        qdd_new, lam_new, rad_pack)
+        if status == 0:
+            _convolution_push(u, rad_pack, rad_ints, rad_complex)
         return status, pos_res, vel_res
 
     @_jit
@@ -581,13 +610,8 @@ if _numba is not None:
 
         Returns (status, position residual, velocity residual); on status 1 nothing is pushed.
         """
-        n = q.size
-        mats, rest, geom, work, minv_jt, chol, sign = _unpack_step(pack, n)
-        memory = rad_pack[rad_pack.size - n:]
-        status, pos_res, vel_res = _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new,
-                                              qd_new, qdd_new, lam_new, work, minv_jt, chol)
-        if status:
-            return status, pos_res, vel_res
-        u = _bem_velocity(sign, qd_new, work[3, :n])
-        _state_space_push(u, rad_pack, ints, n_modes, True)
+        status, pos_res, vel_res, u = _step_with_memory(dt, pack, q, qd, qdd, excitation, q_new, qd_new,
+                                                        qdd_new, lam_new, rad_pack)
+        if status == 0:
+            _state_space_push(u, rad_pack, ints, n_modes, True)
         return status, pos_res, vel_res

@@ -55,7 +55,7 @@ class StepInfo:
     velocity_residual_m_s: float
 
 
-class AugmentedNewmark:
+class AugmentedNewmark(accelerated.KernelChoice):
     """Two-loop Newmark-beta / Newton-Raphson integrator of the augmented formulation."""
 
     def __init__(self, model, newton_tolerance_m: float = 1e-12, newton_max_iterations: int = 20):
@@ -78,15 +78,6 @@ class AugmentedNewmark:
         self._memory = np.zeros(n)
         self._kernel = accelerated.default_kernel()
         self._setup_fast_path()
-
-    @property
-    def step_kernel(self) -> str:
-        """'numpy' (reference) or 'numba' (compiled fast step); settable, 'auto' resolves."""
-        return self._kernel
-
-    @step_kernel.setter
-    def step_kernel(self, value) -> None:
-        self._kernel = accelerated.resolve_kernel(value, "AugmentedNewmark.step_kernel")
 
     # ---- fast path -------------------------------------------------------------
     def _setup_fast_path(self):

@@ -96,15 +96,14 @@ def retardation_kernel(omega_rad_s, radiation_damping, t_s, tail: bool = True,
 LEVEL_RATIO = 4          # block length ratio between consecutive levels of the partitioned convolution
 
 
-def auto_block_lags(n_lags: int, n_active: int) -> int:
+def auto_block_lags(n_lags: int) -> int:
     """First block length of the partitioned convolution for ``n_lags`` lags (0: the direct sum).
 
     16 (a head of 15 lags summed directly) when the kernel has at least 128 lags;
-    below that the direct sum is as cheap. ``n_active`` is accepted for a cost
-    model; the choice does not depend on it at present (both parts scale with
-    n_active^2).
+    below that the direct sum costs about as much. Both parts of the partitioned
+    cost scale with n_active^2, so the choice does not depend on the DOF count
+    (measurements: ``bench/bench_scale.py``, ``docs/performance.md``).
     """
-    del n_active
     return 16 if n_lags >= 128 else 0
 
 
@@ -124,7 +123,7 @@ def partition_levels(n_lags: int, block_lags: int, ratio: int = LEVEL_RATIO) -> 
         length *= ratio
 
 
-class ConvolutionRadiation:
+class ConvolutionRadiation(accelerated.KernelChoice):
     """The convolution of the memory kernels with the stored past velocities, over all DOF pairs.
 
     Works in the BEM DOF space (``n_dof`` = 3 per body). Only DOFs with a
@@ -187,7 +186,7 @@ class ConvolutionRadiation:
         self.instantaneous_damping[np.ix_(self.active_dofs, self.active_dofs)] = wa[0].T
         self.n_lags = n_lags
         if block_lags is None:
-            block_lags = auto_block_lags(n_lags, na)
+            block_lags = auto_block_lags(n_lags)
         block_lags = int(block_lags)
         if block_lags and not (2 <= block_lags <= n_lags // 2 and block_lags & (block_lags - 1) == 0):
             raise ValueError(f"block_lags must be 0 (direct sum) or a power of two from 2 to n_lags / 2 = "
@@ -251,14 +250,7 @@ class ConvolutionRadiation:
         """Velocities pushed since the last reset."""
         return int(self._pack_i[1])
 
-    @property
-    def step_kernel(self) -> str:
-        """'numpy' (reference) or 'numba' (compiled push + history force); settable, 'auto' resolves."""
-        return self._kernel
-
-    @step_kernel.setter
-    def step_kernel(self, value) -> None:
-        self._kernel = accelerated.resolve_kernel(value, "ConvolutionRadiation.step_kernel")
+    def _kernel_selected(self) -> None:
         if self._kernel == "numba":
             self._evaluate_history_force()
 
@@ -339,7 +331,7 @@ class ConvolutionRadiation:
         return z
 
 
-class ConstantRadiation:
+class ConstantRadiation(accelerated.KernelChoice):
     """Radiation with constant coefficients and no memory: damping B(omega_ref), no history force.
 
     Not a model of the floats (the memory effects are the point of Cummins'
@@ -355,14 +347,6 @@ class ConstantRadiation:
         self._force = np.zeros(self.n_dof)
         self.active_dofs = np.arange(self.n_dof)
         self.step_kernel = accelerated.default_kernel()
-
-    @property
-    def step_kernel(self) -> str:
-        return self._kernel
-
-    @step_kernel.setter
-    def step_kernel(self, value) -> None:
-        self._kernel = accelerated.resolve_kernel(value, "ConstantRadiation.step_kernel")
 
     def reset(self) -> None:
         pass

@@ -148,7 +148,7 @@ def _fit_residues(poles, t_s, column):
     return c, fit
 
 
-class StateSpaceRadiation:
+class StateSpaceRadiation(accelerated.KernelChoice):
     """Modal state-space memory force; same interface as :class:`wec_twin.radiation.ConvolutionRadiation`.
 
     Build with :meth:`fit`. Use: ``push(u_dot)`` after each completed step
@@ -220,14 +220,7 @@ class StateSpaceRadiation:
         self.impedance_error = impedance_error
         self.step_kernel = accelerated.default_kernel()
 
-    @property
-    def step_kernel(self) -> str:
-        """'numpy' (reference) or 'numba' (compiled recursion + history force); settable, 'auto' resolves."""
-        return self._kernel
-
-    @step_kernel.setter
-    def step_kernel(self, value) -> None:
-        self._kernel = accelerated.resolve_kernel(value, "StateSpaceRadiation.step_kernel")
+    def _kernel_selected(self) -> None:
         if self._kernel == "numba":
             self._compiled_push(self._active_velocity, False)
 
