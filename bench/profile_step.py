@@ -23,6 +23,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cfg = load_config(args.config).with_overrides(radiation={"method": args.method})
     print(f"# profile_step: {cfg.name}, {args.method}, {args.duration} s; {pin_to_one_core()}, {load_avg()}")
+    run_batch(cfg, 1.0, twin=Twin(cfg))      # warm-up: compiled kernels loaded before profiling
     twin = Twin(cfg)
     prof = cProfile.Profile()
     prof.enable()

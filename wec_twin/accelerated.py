@@ -37,8 +37,9 @@ What is compiled
   and the history force ``-Re(C x)`` for the next step.
 * Fused steps :func:`fused_convolution_step`, :func:`fused_state_space_step`,
   :func:`fused_constant_step`: the fast step followed by the radiation's push of
-  the new velocity, in one call (:meth:`AugmentedNewmark.advance` uses them
-  through the radiation's ``compiled_step``). A step of a one-float twin costs
+  the new velocity, in one call (:meth:`AugmentedNewmark.advance` calls the
+  radiation's ``compiled_step_kernel`` with the integrator's arguments followed
+  by the radiation's ``compiled_step_args``). A step of a one-float twin costs
   ~3.5 us of which the dispatch of a compiled call is ~0.3 us plus ~45 ns per
   array argument: separate calls for the radiation cost more than its
   arithmetic. Each object therefore keeps its arrays as views of one packed

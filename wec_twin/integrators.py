@@ -272,9 +272,10 @@ class AugmentedNewmark(accelerated.KernelChoice):
     def _fast_step_compiled(self, excitation_next_bem, memory_next_bem=None, radiation=None) -> StepInfo:
         """:meth:`_fast_step` as one numba call (:func:`wec_twin.accelerated.fast_step_kernel`).
 
-        With ``radiation`` (an object with ``compiled_step``, whose kernel is numba) the
-        radiation's push of the new velocity is fused into the same call and its
-        history force is the memory force (``memory_next_bem`` is not used).
+        With ``radiation`` (an object with ``compiled_step_kernel`` and
+        ``compiled_step_args``, whose kernel is numba) the radiation's push of the new
+        velocity is fused into the same call and its history force is the memory force
+        (``memory_next_bem`` is not used).
         Same equations, same outputs: new arrays ``q, qd, qdd, lam`` each step
         (callers may hold views of the previous ones), the scratch arrays are
         allocated once.
@@ -289,9 +290,9 @@ class AugmentedNewmark(accelerated.KernelChoice):
                 self.dt_s, self._k_pack, self.q, self.qd, self.qdd, excitation_next_bem, memory_next_bem,
                 q_new, qd_new, qdd_new, lam_new)
         else:
-            status, pos_res, vel_res = radiation.compiled_step(
-                (self.dt_s, self._k_pack, self.q, self.qd, self.qdd, excitation_next_bem, q_new, qd_new,
-                 qdd_new, lam_new))
+            status, pos_res, vel_res = radiation.compiled_step_kernel(
+                self.dt_s, self._k_pack, self.q, self.qd, self.qdd, excitation_next_bem, q_new, qd_new,
+                qdd_new, lam_new, *radiation.compiled_step_args)
         if status:
             raise np.linalg.LinAlgError("constraint Schur complement is not positive definite")
         self.q, self.qd, self.qdd, self.lam = q_new, qd_new, qdd_new, lam_new
@@ -311,11 +312,11 @@ class AugmentedNewmark(accelerated.KernelChoice):
 
         ``radiation`` is any object of the radiation interface (``history_force()``,
         ``push(u_dot)``). When the fast path and both kernels are numba and the
-        radiation has ``compiled_step``, this is one compiled call (the step and the
+        radiation has ``compiled_step_kernel``, this is one compiled call (the step and the
         push fused); otherwise :meth:`step` then ``radiation.push``. Same results.
         """
         if self.fast and self._kernel == "numba" and getattr(radiation, "step_kernel", None) == "numba" \
-                and hasattr(radiation, "compiled_step"):
+                and hasattr(radiation, "compiled_step_kernel"):
             return self._fast_step_compiled(excitation_next_bem, radiation=radiation)
         info = self.step(excitation_next_bem, radiation.history_force())
         radiation.push(self.model.bem_velocity(self.qd))

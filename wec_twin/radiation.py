@@ -158,7 +158,7 @@ class ConvolutionRadiation(accelerated.KernelChoice):
     see :mod:`wec_twin.accelerated`): with numba, ``push`` is one compiled call
     that also evaluates the history force for the next step, and
     ``history_force()`` returns it (the same value: it depends on the stored
-    velocities only); :meth:`compiled_step` fuses it with the integrator's step.
+    velocities only); :attr:`compiled_step_kernel` fuses it with the integrator's step.
     """
 
     def __init__(self, omega_rad_s, radiation_damping, dt_s: float, kernel_duration_s: float,
@@ -238,6 +238,7 @@ class ConvolutionRadiation(accelerated.KernelChoice):
         self._pack_i = np.array([self.ring_lags - 1, 0, self.ring_lags, self.head_lags, len(self.levels)]
                                 + [v for level in self.levels for v in level] + list(self.active_dofs),
                                 np.int64)
+        self.compiled_step_args = (self._pack_f, self._pack_i, self._pack_c)   # after the integrator's
         self.step_kernel = accelerated.default_kernel()
 
     @property
@@ -304,9 +305,10 @@ class ConvolutionRadiation(accelerated.KernelChoice):
             if self._count % length == 0:
                 self._update_level(i)
 
-    def compiled_step(self, step_args):
-        """The integrator's compiled step fused with :meth:`push` (one call; see :mod:`wec_twin.accelerated`)."""
-        return accelerated.fused_convolution_step(*step_args, self._pack_f, self._pack_i, self._pack_c)
+    @property
+    def compiled_step_kernel(self):
+        """The integrator's compiled step fused with :meth:`push` (:mod:`wec_twin.accelerated`)."""
+        return accelerated.fused_convolution_step
 
     def history_force(self) -> np.ndarray:
         """-sum_{k>=1} W_k^T u_dot_{n+1-k} (n_dof,), N: memory force at the next step from stored velocities.
@@ -346,6 +348,7 @@ class ConstantRadiation(accelerated.KernelChoice):
         self.instantaneous_damping = np.ascontiguousarray(radiation_damping[i].T)
         self._force = np.zeros(self.n_dof)
         self.active_dofs = np.arange(self.n_dof)
+        self.compiled_step_args = (self._force,)
         self.step_kernel = accelerated.default_kernel()
 
     def reset(self) -> None:
@@ -357,9 +360,10 @@ class ConstantRadiation(accelerated.KernelChoice):
     def history_force(self) -> np.ndarray:
         return self._force
 
-    def compiled_step(self, step_args):
-        """The integrator's compiled step with a zero memory force."""
-        return accelerated.fused_constant_step(*step_args, self._force)
+    @property
+    def compiled_step_kernel(self):
+        """The integrator's compiled step with this (zero) memory force."""
+        return accelerated.fused_constant_step
 
 
 @dataclass

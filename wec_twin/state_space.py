@@ -214,6 +214,7 @@ class StateSpaceRadiation(accelerated.KernelChoice):
         self._active_force = views["active_force"]
         self._force = views["force"]
         self._pack_i = np.concatenate([self.active_dofs, self.input_of_mode]).astype(np.int64)
+        self.compiled_step_args = (self._pack_f, self._pack_i, n_modes)    # after the integrator's
         self._u_modes = np.zeros(n_modes)
         self._input_term = np.zeros(n_modes, complex)
         self._contiguous_active = bool(na == self.n_dof)
@@ -227,9 +228,10 @@ class StateSpaceRadiation(accelerated.KernelChoice):
     def _compiled_push(self, u_dot, update: bool) -> None:
         accelerated.state_space_push_kernel(u_dot, self._pack_f, self._pack_i, self.n_modes, update)
 
-    def compiled_step(self, step_args):
-        """The integrator's compiled step fused with :meth:`push` (one call; see :mod:`wec_twin.accelerated`)."""
-        return accelerated.fused_state_space_step(*step_args, self._pack_f, self._pack_i, self.n_modes)
+    @property
+    def compiled_step_kernel(self):
+        """The integrator's compiled step fused with :meth:`push` (:mod:`wec_twin.accelerated`)."""
+        return accelerated.fused_state_space_step
 
     # ---- fitting -------------------------------------------------------------------
     @classmethod
