@@ -173,8 +173,8 @@ class ConvolutionRadiation(accelerated.KernelChoice):
         self.kernel = kernel
         weights = np.ones(n_lags + 1)
         weights[0] = weights[-1] = 0.5
-        w_kernel = kernel * (weights * self.dt_s)[:, None, None]            # W_k [k, rad, infl]
-        self._w_kernel = w_kernel
+        self._lag_weights_s = weights * self.dt_s                            # W_k = w_k dt K(k dt)
+        w_kernel = kernel * self._lag_weights_s[:, None, None]              # [k, rad, infl], set-up only
         scale = np.abs(kernel).max() if kernel.size else 0.0
         mag = np.abs(kernel).max(axis=(0, 2)) + np.abs(kernel).max(axis=(0, 1))
         self.active_dofs = np.flatnonzero(mag > activity_threshold * max(scale, 1e-300))
@@ -329,7 +329,7 @@ class ConvolutionRadiation(accelerated.KernelChoice):
         """
         omega = np.atleast_1d(np.asarray(omega_rad_s, float))
         phase = np.exp(-1j * np.outer(omega, self.t_s))                     # [w, k]
-        z = np.einsum("wk,kji->wij", phase, self._w_kernel)
+        z = np.einsum("wk,kji->wij", phase * self._lag_weights_s, self.kernel)
         return z
 
 
