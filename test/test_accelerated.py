@@ -241,3 +241,40 @@ def test_compiled_kernels_stay_inside_their_arrays(tmp_path):
                                             ("single_float", "state_space"), ("two_floats", "state_space")}
     for r in rows:
         assert float(r[4]) < 1e-12, r
+
+
+@needs_numba
+@pytest.mark.parametrize("method", ["convolution", "state_space"])
+def test_runtime_compiles_its_step_before_the_first_step(tmp_path, method):
+    """TwinRuntime (the node's twin) has the fused compiled step ready when it is built: in a fresh
+    interpreter with an empty numba cache, the kernel has exactly one compiled signature before any
+    step, and stepping through prime and 200 steps adds none (the first real-time step does not
+    wait for the JIT and then burst out the steps it missed)."""
+    kernel = {"convolution": "fused_convolution_step", "state_space": "fused_state_space_step"}[method]
+    code = (
+        "import numpy as np\n"
+        "from wec_twin import accelerated\n"
+        "from wec_twin.config import load_config\n"
+        "from wec_twin.twin_runtime import TwinRuntime\n"
+        f"cfg = load_config({str(CONFIG_DIR / 'single_float.yaml')!r}).with_overrides(\n"
+        f"    radiation={{'method': {method!r}}})\n"
+        "rt = TwinRuntime(cfg)\n"
+        f"fn = accelerated.{kernel}\n"
+        "before = len(fn.overloads)\n"
+        "t = 0.0\n"
+        "for i in range(rt.twin.n_prime + 400):\n"
+        "    rt.add_sample(i * rt.dt_s, 0.5 * np.sin(0.8 * i * rt.dt_s))\n"
+        "steps = 0\n"
+        "while steps < 200 and rt.step():\n"
+        "    steps += 1\n"
+        "print('overloads', before, len(fn.overloads), 'steps', steps, 'compile_s', rt.compile_s)\n"
+    )
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba_cache"))
+    env.pop(accelerated.ENV_VAR, None)
+    env["PYTHONPATH"] = str(REPO_ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600,
+                         cwd=str(REPO_ROOT))
+    assert out.returncode == 0, (out.stdout + out.stderr)[-3000:]
+    words = out.stdout.split()
+    i = words.index("overloads")
+    assert (words[i + 1], words[i + 2], words[i + 4]) == ("1", "1", "200"), out.stdout

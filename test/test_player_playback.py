@@ -64,8 +64,15 @@ def test_play_all_with_original_timing_and_clock(tmp_path, ros_env, python_exe, 
     err = _timing_error_ms([t for t, _ in js], t_js, 1.0)
     print(f"receiver-side timing error: p50 {np.percentile(err, 50):.3f} ms, "
           f"p99 {np.percentile(err, 99):.3f} ms ({out.strip()})")
-    # loose bounds: the test machine is shared; bench/bench_player.py measures the real numbers
-    assert np.percentile(err, 50) < 2.0 and np.percentile(err, 99) < 25.0
+    # loose bounds: the test machine is shared; bench/bench_player.py measures the real numbers.
+    # One stall of the VM (10-85 ms, several per 10 minutes: docs/node_performance.md) delays the
+    # few messages due during it, so the tail is a count, not a percentile of 250 samples: at most
+    # 2 % more than 25 ms off schedule; and the schedule is absolute (no drift after a stall).
+    assert np.percentile(err, 50) < 2.0
+    assert np.count_nonzero(err > 25.0) <= 0.02 * N_JS, np.sort(err)[-10:]
+    arrivals = np.asarray([t for t, _ in js]) - js[0][0]
+    signed_ms = 1e3 * (arrivals - (np.asarray(t_js) - t_js[0]) / 1e9)
+    assert abs(np.median(signed_ms[-50:]) - np.median(signed_ms[:50])) < 2.0
     clock = [c for _, c in got["/clock"]]
     assert len(clock) >= 0.8 * 50 * (t_js[-1] - T0) / 1e9
     assert clock == sorted(clock) and T0 <= clock[0] and clock[-1] <= max(t_js[-1], t_w[-1])

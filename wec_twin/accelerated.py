@@ -57,6 +57,7 @@ not writable; ``NUMBA_CACHE_DIR`` overrides it).
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 
@@ -124,6 +125,29 @@ class KernelChoice:
 
     def _kernel_selected(self) -> None:
         pass
+
+
+def precompile(twin) -> float:
+    """Compile (or load from numba's cache) the compiled step ``twin.step`` will call; seconds taken.
+
+    Types only: nothing is executed, no state changes. Done before a real-time loop
+    starts (:class:`wec_twin.twin_runtime.TwinRuntime`), so that the first step does not
+    stall the node for the JIT (seconds on the first run after an install) and then
+    burst out the missed steps. 0 when the step is not compiled (numpy kernels, general path).
+    """
+    integrator, radiation = twin.integrator, twin.radiation
+    if _numba is None or not integrator.fast or integrator.step_kernel != "numba":
+        return 0.0
+    n, nc = integrator.q.size, integrator.lam.size
+    args = (integrator.dt_s, integrator._k_pack, integrator.q, integrator.qd, integrator.qdd, np.zeros(n),
+            np.empty(n), np.empty(n), np.empty(n), np.empty(nc))
+    if getattr(radiation, "step_kernel", None) == "numba" and hasattr(radiation, "compiled_step_kernel"):
+        kernel, args = radiation.compiled_step_kernel, args + tuple(radiation.compiled_step_args)
+    else:
+        kernel, args = fast_step_kernel, args[:6] + (np.zeros(n),) + args[6:]
+    t0 = time.perf_counter()
+    kernel.compile(tuple(_numba.typeof(a) for a in args))
+    return time.perf_counter() - t0
 
 
 def set_kernel(twin, kernel: str) -> str:

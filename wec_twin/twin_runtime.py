@@ -48,6 +48,7 @@ import time
 
 import numpy as np
 
+from . import accelerated
 from .config import ConfigError
 from .integrators import ConvergenceError
 from .pto import PtoDamperError
@@ -70,6 +71,8 @@ class TwinRuntime:
         except PtoDamperError as exc:
             where = f" in {config.path}" if config.path else ""
             raise ConfigError(f"'floats[*].pto_damping_n_m_s' refused: {exc}{where}") from None
+        # the compiled step is ready before the first real-time step (no JIT stall, no burst after it)
+        self.compile_s = accelerated.precompile(self.twin)
         self.dt_s = self.twin.dt_s
         self.latency_s = self.twin.latency_s
         self.max_gap_s = float(max_gap_s)

@@ -252,7 +252,8 @@ class SimulatorNode(_Node):
             f"twin '{self.config.name}' ({self.n_hinges} hinge(s)) from {path}, dt = {dt} s, mode = {self.mode}, "
             f"real_time_factor = {self.real_time_factor}, output every {self.publish_every} step(s), "
             f"latency behind wave input = {self.runtime.latency_s:.2f} s; radiation: "
-            f"{self.runtime.twin.model.radiation_note}")
+            f"{self.runtime.twin.model.radiation_note}; step kernel {self.runtime.twin.integrator.step_kernel}"
+            + (f" (compiled step ready in {self.runtime.compile_s:.1f} s)" if self.runtime.compile_s else ""))
 
     def wait_for_delivery(self, timeout_s: float) -> None:
         """Block until reliable subscribers acknowledged every published output (bounded)."""
