@@ -127,24 +127,11 @@ class KernelChoice:
         pass
 
 
-def precompile(twin) -> float:
-    """Compile (or load from numba's cache) the compiled step ``twin.step`` will call; seconds taken.
+def compile_for(kernel, args) -> float:
+    """Compile (or load from numba's cache) ``kernel`` for the types of ``args``; seconds taken.
 
-    Types only: nothing is executed, no state changes. Done before a real-time loop
-    starts (:class:`wec_twin.twin_runtime.TwinRuntime`), so that the first step does not
-    stall the node for the JIT (seconds on the first run after an install) and then
-    burst out the missed steps. 0 when the step is not compiled (numpy kernels, general path).
+    Nothing is executed. :meth:`wec_twin.integrators.AugmentedNewmark.precompile` uses it.
     """
-    integrator, radiation = twin.integrator, twin.radiation
-    if _numba is None or not integrator.fast or integrator.step_kernel != "numba":
-        return 0.0
-    n, nc = integrator.q.size, integrator.lam.size
-    args = (integrator.dt_s, integrator._k_pack, integrator.q, integrator.qd, integrator.qdd, np.zeros(n),
-            np.empty(n), np.empty(n), np.empty(n), np.empty(nc))
-    if getattr(radiation, "step_kernel", None) == "numba" and hasattr(radiation, "compiled_step_kernel"):
-        kernel, args = radiation.compiled_step_kernel, args + tuple(radiation.compiled_step_args)
-    else:
-        kernel, args = fast_step_kernel, args[:6] + (np.zeros(n),) + args[6:]
     t0 = time.perf_counter()
     kernel.compile(tuple(_numba.typeof(a) for a in args))
     return time.perf_counter() - t0
@@ -598,10 +585,9 @@ if _numba is not None:
 
     @_jit
     def fused_constant_step(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new, memory):
-        """:func:`fast_step_kernel` with a constant memory force (the no-memory baseline)."""
-        mats, rest, geom, work, minv_jt, chol, _ = _unpack_step(pack, q.size)
-        return _fast_step(dt, mats, rest, geom, q, qd, qdd, excitation, memory, q_new, qd_new, qdd_new,
-                          lam_new, work, minv_jt, chol)
+        """:func:`fast_step_kernel` with a constant memory force (the no-memory baseline), in the
+        argument order of the fused steps."""
+        return fast_step_kernel(dt, pack, q, qd, qdd, excitation, memory, q_new, qd_new, qdd_new, lam_new)
 
     @_jit
     def _step_with_memory(dt, pack, q, qd, qdd, excitation, q_new, qd_new, qdd_new, lam_new, rad_pack):

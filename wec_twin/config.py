@@ -59,6 +59,7 @@ class RadiationConfig:
     state_space_tolerance: float
     convolution_block_lags: int | None = None   # None: auto; 0: direct sum; L: partitioned with blocks of L
 
+
 @dataclass(frozen=True)
 class ExcitationConfig:
     impulse_response_half_width_s: float

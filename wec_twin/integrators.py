@@ -114,7 +114,6 @@ class AugmentedNewmark(accelerated.KernelChoice):
         self._rx_rz = np.zeros(mb.n_constraints)
         self._residual = np.zeros(mb.n_constraints)
         self._hinge_xz = np.ravel(np.column_stack([self._hinge_x, self._hinge_z]))
-        # compiled kernel: constant geometry (+ r_x, r_z work rows) and scratch arrays, allocated once
         # compiled kernel: one packed buffer (accelerated.integrator_layout) of the constant matrices,
         # the geometry (+ r_x, r_z work rows), the scratch arrays and the BEM sign vector, allocated once
         self._k_pack, views = accelerated.packed_arrays(**accelerated.integrator_layout(n))
@@ -315,12 +314,34 @@ class AugmentedNewmark(accelerated.KernelChoice):
         radiation has ``compiled_step_kernel``, this is one compiled call (the step and the
         push fused); otherwise :meth:`step` then ``radiation.push``. Same results.
         """
-        if self.fast and self._kernel == "numba" and getattr(radiation, "step_kernel", None) == "numba" \
-                and hasattr(radiation, "compiled_step_kernel"):
+        if self._fuses(radiation):
             return self._fast_step_compiled(excitation_next_bem, radiation=radiation)
         info = self.step(excitation_next_bem, radiation.history_force())
         radiation.push(self.model.bem_velocity(self.qd))
         return info
+
+    def _fuses(self, radiation) -> bool:
+        """Whether :meth:`advance` runs ``radiation``'s push inside the compiled step."""
+        return (self.fast and self._kernel == "numba" and getattr(radiation, "step_kernel", None) == "numba"
+                and hasattr(radiation, "compiled_step_kernel"))
+
+    def precompile(self, radiation) -> float:
+        """Compile (or load from numba's cache) the step :meth:`advance` will call with ``radiation``.
+
+        From the argument types only (the arguments of :meth:`_fast_step_compiled`): nothing runs,
+        no state changes. Seconds taken; 0 when the step is not compiled (numpy kernel, general
+        path). Done before a real-time loop starts, so that its first step does not wait for the
+        JIT (seconds on the first run after an install) and then burst out the missed steps.
+        """
+        if not (self.fast and self._kernel == "numba"):
+            return 0.0
+        n = self.q.size
+        state = (self.dt_s, self._k_pack, self.q, self.qd, self.qdd, np.zeros(n))
+        outputs = (np.empty(n), np.empty(n), np.empty(n), np.empty(self.lam.size))
+        if self._fuses(radiation):
+            return accelerated.compile_for(radiation.compiled_step_kernel,
+                                           state + outputs + tuple(radiation.compiled_step_args))
+        return accelerated.compile_for(accelerated.fast_step_kernel, state + (np.zeros(n),) + outputs)
 
     def step_general(self, excitation_next_bem, memory_next_bem) -> StepInfo:
         """The step for any joint layout (general coordinate partition and Newton-Raphson)."""

@@ -217,7 +217,6 @@ class StateSpaceRadiation(accelerated.KernelChoice):
         self.compiled_step_args = (self._pack_f, self._pack_i, n_modes)    # after the integrator's
         self._u_modes = np.zeros(n_modes)
         self._input_term = np.zeros(n_modes, complex)
-        self._contiguous_active = bool(na == self.n_dof)
         self.impedance_error = impedance_error
         self.step_kernel = accelerated.default_kernel()
 

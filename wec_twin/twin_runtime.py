@@ -48,7 +48,6 @@ import time
 
 import numpy as np
 
-from . import accelerated
 from .config import ConfigError
 from .integrators import ConvergenceError
 from .pto import PtoDamperError
@@ -72,7 +71,7 @@ class TwinRuntime:
             where = f" in {config.path}" if config.path else ""
             raise ConfigError(f"'floats[*].pto_damping_n_m_s' refused: {exc}{where}") from None
         # the compiled step is ready before the first real-time step (no JIT stall, no burst after it)
-        self.compile_s = accelerated.precompile(self.twin)
+        self.compile_s = self.twin.integrator.precompile(self.twin.radiation)
         self.dt_s = self.twin.dt_s
         self.latency_s = self.twin.latency_s
         self.max_gap_s = float(max_gap_s)
